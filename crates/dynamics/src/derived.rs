@@ -1,0 +1,197 @@
+//! Derived quantities for histories of the 7-state model, and dQ/dt with its gradient
+//! (the leg-1/2 terminal constraint, Eqs V.96-V.97, V.116-V.117).
+//!
+//! `dQ/dt = (1/2) (d rho/dr) r' V^2 + rho (v . v')` with `r' = f_1`, `v' = (f_4, f_5, f_6)`;
+//! its gradient (Eq V.117 written out) needs `d2 rho/dr2` and the model's f_x, f_u:
+//! `d(dQ/dt)/dz = (1/2)(rho'' r_z r' V^2 + rho' (r'_z V^2 + 2 r' v . v_z)) + rho' r_z (v . v')
+//!  + rho (v_z . v' + v . v'_z)`.
+
+use crate::EvalContext;
+use crate::eom::{Scalar, dpart};
+use crate::forces::{air, forces_generic};
+use crate::model7::{Control7, ElevonMode, Model7, State7};
+use crate::units::G0_FT_S2;
+use crate::vehicle_model::VehicleModel;
+
+/// Quantities along a 7-state history (units in the names).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Derived7 {
+    /// Geometric altitude above the reference sphere [ft].
+    pub altitude_ft: f64,
+    /// Mach number.
+    pub mach: f64,
+    /// Dynamic pressure [psf].
+    pub q_psf: f64,
+    /// dQ/dt [psf/s].
+    pub qdot_psf_s: f64,
+    /// Angle of attack [rad].
+    pub alpha_rad: f64,
+    /// Flight-path angle (Earth-relative) [rad], Eq V.76.
+    pub gamma_rad: f64,
+    /// Heading from north (Earth-relative) [rad], Eq V.77 (atan2 form).
+    pub psi_rad: f64,
+    /// d gamma / dt [rad/s].
+    pub gamma_dot_rad_s: f64,
+    /// Rate of change of Earth-relative speed dV/dt [ft/s^2].
+    pub accel_relative_ft_s2: f64,
+    /// Rate of change of inertial speed [ft/s^2].
+    pub accel_inertial_ft_s2: f64,
+    /// Lift [lbf].
+    pub lift_lbf: f64,
+    /// Drag [lbf].
+    pub drag_lbf: f64,
+    /// Total thrust [lbf].
+    pub thrust_lbf: f64,
+    /// Air-breathing specific impulse [s] (0 when off).
+    pub isp_s: f64,
+    /// Propellant mass flow, positive [slug/s].
+    pub mass_flow_slug_s: f64,
+    /// Air-breathing equivalence ratio Phi_a = u_a^2.
+    pub phi_a: f64,
+    /// Rocket throttle Phi_R = 1/(1+u_R^2) (reported even when the rocket is off).
+    pub phi_r: f64,
+    /// Elevon deflection [rad].
+    pub delta_e_rad: f64,
+    /// Inertial speed |v + w x R| [ft/s].
+    pub inertial_speed_ft_s: f64,
+    /// Specific orbital energy V_I^2/2 + U [ft^2/s^2].
+    pub orbital_energy_ft2_s2: f64,
+}
+
+/// dQ/dt for any scalar (for the dual-number check of [`qdot7`]).
+pub fn qdot7_generic<V: VehicleModel, D: Scalar>(
+    model: &Model7<V>,
+    x: &[D; 7],
+    u: &[D; 3],
+    ctx: &mut EvalContext,
+) -> D {
+    let o = &model.options;
+    let f = model.f_generic(x, u, ctx);
+    let a = air(&o.atmosphere, o.planet.r_ref_ft, x[0], x[3], x[4], x[5]);
+    let vv = x[3] * x[3] + x[4] * x[4] + x[5] * x[5];
+    let _ = dpart(x[0]);
+    a.drho * f[0] * vv * 0.5 + a.rho * (x[3] * f[3] + x[4] * f[4] + x[5] * f[5])
+}
+
+/// dQ/dt [psf/s] and its gradient with respect to `(x, u)` (10 entries), analytic.
+pub fn qdot7<V: VehicleModel>(
+    model: &Model7<V>,
+    x: &State7,
+    u: &Control7,
+    ctx: &mut EvalContext,
+) -> (f64, [f64; 10]) {
+    let o = &model.options;
+    let e = model.eval(x, u, ctx);
+    let at = o.atmosphere.eval(x[0] - o.planet.r_ref_ft);
+    let (rho, d1, d2) = (at.density_slug_ft3, at.drho_dh, at.d2rho_dh2);
+    let v = [x[3], x[4], x[5]];
+    let vv = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+    let vdot = [e.f[3], e.f[4], e.f[5]];
+    let vvd = v[0] * vdot[0] + v[1] * vdot[1] + v[2] * vdot[2];
+    let rdot = e.f[0];
+    let qd = 0.5 * d1 * rdot * vv + rho * vvd;
+    let mut g = [0.0; 10];
+    for (j, gj) in g.iter_mut().enumerate() {
+        let col = |row: usize| {
+            if j < 7 {
+                e.fx[(row, j)]
+            } else {
+                e.fu[(row, j - 7)]
+            }
+        };
+        let r_z = if j == 0 { 1.0 } else { 0.0 };
+        let vz = [
+            (j == 3) as u8 as f64,
+            (j == 4) as u8 as f64,
+            (j == 5) as u8 as f64,
+        ];
+        let v_vz = v[0] * vz[0] + v[1] * vz[1] + v[2] * vz[2];
+        let vz_vd = vz[0] * vdot[0] + vz[1] * vdot[1] + vz[2] * vdot[2];
+        let v_vdz = v[0] * col(3) + v[1] * col(4) + v[2] * col(5);
+        *gj = 0.5 * (d2 * r_z * rdot * vv + d1 * (col(0) * vv + 2.0 * rdot * v_vz))
+            + d1 * r_z * vvd
+            + rho * (vz_vd + v_vdz);
+    }
+    (qd, g)
+}
+
+/// Derived quantities at one point of a 7-state history.
+pub fn derived7<V: VehicleModel>(
+    model: &Model7<V>,
+    x: &State7,
+    u: &Control7,
+    ctx: &mut EvalContext,
+) -> Derived7 {
+    let o = &model.options;
+    let (qd, _) = qdot7(model, x, u, ctx);
+    let e = model.eval(x, u, ctx);
+    let (r, lat, v1, v2, v3) = (x[0], x[2], x[3], x[4], x[5]);
+    let a = air(&o.atmosphere, o.planet.r_ref_ft, r, v1, v2, v3);
+    let alpha = u[2];
+    let aero = if o.aerodynamics {
+        Some(
+            model
+                .vehicle
+                .aero(a.mach, alpha, e.delta_e_rad, &mut ctx.log),
+        )
+    } else {
+        None
+    };
+    let (fv, mdot, lift, drag, thrust) = forces_generic(
+        &model.vehicle,
+        o.engines,
+        aero.as_ref().map(|ae| (ae, [a.mach, alpha, e.delta_e_rad])),
+        &a,
+        [v1, v2, v3],
+        alpha,
+        u[0],
+        u[1],
+        &mut ctx.log,
+    );
+    let isp = if o.engines.airbreathing {
+        model
+            .vehicle
+            .propulsion(u[0] * u[0], a.mach, a.q, &mut ctx.log)
+            .isp_s
+    } else {
+        0.0
+    };
+    let vh = (v1 * v1 + v2 * v2).sqrt();
+    let vel = a.vel;
+    let vhd = (v1 * e.f[3] + v2 * e.f[4]) / vh;
+    let gamma_dot = (-e.f[5] * vh + v3 * vhd) / (vel * vel);
+    let w = o.planet.omega_rad_s;
+    let vi = [v1, v2 + w * r * lat.cos(), v3];
+    let vin = (vi[0] * vi[0] + vi[1] * vi[1] + vi[2] * vi[2]).sqrt();
+    let g = o.planet.gravity.accel(r, lat);
+    let m = x[6];
+    let ai = [fv[0] / m + g.g_n, fv[1] / m, fv[2] / m + g.g_d];
+    let _ = ElevonMode::Trim;
+    Derived7 {
+        altitude_ft: r - o.planet.r_ref_ft,
+        mach: a.mach,
+        q_psf: a.q,
+        qdot_psf_s: qd,
+        alpha_rad: alpha,
+        gamma_rad: (-v3 / vh).atan(),
+        psi_rad: v2.atan2(v1),
+        gamma_dot_rad_s: gamma_dot,
+        accel_relative_ft_s2: (v1 * e.f[3] + v2 * e.f[4] + v3 * e.f[5]) / vel,
+        accel_inertial_ft_s2: (vi[0] * ai[0] + vi[1] * ai[1] + vi[2] * ai[2]) / vin,
+        lift_lbf: lift,
+        drag_lbf: drag,
+        thrust_lbf: thrust,
+        isp_s: isp,
+        mass_flow_slug_s: -mdot,
+        phi_a: u[0] * u[0],
+        phi_r: 1.0 / (1.0 + u[1] * u[1]),
+        delta_e_rad: e.delta_e_rad,
+        inertial_speed_ft_s: vin,
+        orbital_energy_ft2_s2: 0.5 * vin * vin + o.planet.gravity.potential(r, lat),
+    }
+}
+
+/// Mass flow in lbm/s from slug/s.
+pub fn mass_flow_lbm_s(slug_s: f64) -> f64 {
+    slug_s * G0_FT_S2
+}

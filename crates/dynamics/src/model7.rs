@@ -1,0 +1,311 @@
+//! The seven-state trimmed model (seed Section V.B.3.b, Eqs V.70-V.92): states
+//! `x = (r, nu, mu, v1, v2, v3, m)` [ft, rad, rad, ft/s x3, slug], controls
+//! `u = (u_a, u_R, alpha)` with `Phi_a = u_a^2` (Eq V.91), `Phi_R = 1/(1 + u_R^2)` (Eq V.92) and
+//! alpha [rad]; the elevon is trimmed at every evaluation (Section V.B.3.f, [`crate::trim`]).
+//! f is Eq V.70 as derived in [`crate::eom`], f_x appendix B.1, f_u appendix B.2.
+//!
+//! ```
+//! use hsv_dynamics::model7::{Model7, ModelOptions};
+//! use hsv_dynamics::{EvalContext, vehicle_model::TestVehicle};
+//! let model = Model7::new(TestVehicle::new(), ModelOptions::default());
+//! let x = nalgebra::SVector::<f64, 7>::from([20_909_723.0 + 40_000.0, 4.9, 0.5, 2000.0, 300.0, -50.0, 9000.0]);
+//! let u = nalgebra::SVector::<f64, 3>::from([1.0, 0.0, 0.05]);
+//! let mut ctx = EvalContext::default();
+//! let e = model.eval(&x, &u, &mut ctx);
+//! assert!((e.f - model.f(&x, &u, &mut ctx)).norm() < 1e-9 * e.f.norm());
+//! ```
+
+use nalgebra::{SMatrix, SVector};
+
+use crate::EvalContext;
+use crate::atmosphere::Atmosphere;
+use crate::eom::{Scalar, dpart, translational, translational_partials};
+use crate::forces::{Engines, G, Idx, air, air_grad, comb, forces_generic, forces_grad};
+use crate::planet::Planet;
+use crate::trim::{TrimResult, TrimStatus, trim_elevon};
+use crate::units::G0_FT_S2;
+use crate::vehicle_model::VehicleModel;
+
+/// 7-state vector.
+pub type State7 = SVector<f64, 7>;
+/// 7-state control vector `(u_a, u_R, alpha)`.
+pub type Control7 = SVector<f64, 3>;
+
+/// How the elevon deflection is set.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ElevonMode {
+    /// Trimmed at every evaluation (the seed's 7-state model, legs 1-2 and leg 3 until rocket on).
+    Trim,
+    /// Held at a fixed deflection [rad] (e.g. 0 after rocket ignition, when the seed zeroes the
+    /// elevon increments and the gimbal trims).
+    Fixed(f64),
+}
+
+/// Options shared by the 7- and 9-state models.
+#[derive(Debug, Clone, Copy)]
+pub struct ModelOptions {
+    /// Planet (gravity, rotation, altitude reference).
+    pub planet: Planet,
+    /// Atmosphere (default: the C2 smooth model).
+    pub atmosphere: Atmosphere,
+    /// Engines on.
+    pub engines: Engines,
+    /// Elevon (7-state model only).
+    pub elevon: ElevonMode,
+    /// Aerodynamic forces on (off for the vacuum physics checks).
+    pub aerodynamics: bool,
+}
+
+impl Default for ModelOptions {
+    fn default() -> Self {
+        Self {
+            planet: Planet::default(),
+            atmosphere: Atmosphere::default(),
+            engines: Engines::default(),
+            elevon: ElevonMode::Trim,
+            aerodynamics: true,
+        }
+    }
+}
+
+impl ModelOptions {
+    /// No aerodynamics, no thrust: a point mass in the planet's field (physics checks).
+    pub fn vacuum() -> Self {
+        Self {
+            engines: Engines {
+                airbreathing: false,
+                rocket: false,
+            },
+            aerodynamics: false,
+            ..Self::default()
+        }
+    }
+}
+
+/// f, f_x, f_u and the trim at one point.
+#[derive(Debug, Clone, Copy)]
+pub struct Eval7 {
+    /// dx/dt.
+    pub f: State7,
+    /// df/dx (appendix B.1).
+    pub fx: SMatrix<f64, 7, 7>,
+    /// df/du (appendix B.2).
+    pub fu: SMatrix<f64, 7, 3>,
+    /// Elevon deflection used [rad].
+    pub delta_e_rad: f64,
+    /// d delta_e / d(x, u) (Eq V.141), zero unless trimmed and converged.
+    pub ddelta_e: [f64; 10],
+    /// Trim outcome (None when the elevon is fixed or aerodynamics are off).
+    pub trim: Option<TrimResult>,
+}
+
+/// The seven-state trimmed model over a vehicle `V`.
+#[derive(Debug, Clone)]
+pub struct Model7<V> {
+    /// Vehicle data source.
+    pub vehicle: V,
+    /// Options.
+    pub options: ModelOptions,
+}
+
+const IDX: Idx = Idx {
+    r: 0,
+    v: [3, 4, 5],
+    ua: 7,
+    ur: 8,
+};
+const N: usize = 10;
+
+impl<V: VehicleModel> Model7<V> {
+    /// A model.
+    pub fn new(vehicle: V, options: ModelOptions) -> Self {
+        Self { vehicle, options }
+    }
+
+    fn trim(&self, mach: f64, alpha: f64, k: f64, ctx: &mut EvalContext) -> TrimResult {
+        let t = trim_elevon(
+            &self.vehicle,
+            mach,
+            alpha,
+            k,
+            ctx.delta_e_prev_rad,
+            &mut ctx.log,
+        );
+        ctx.record_trim(&t, mach, alpha);
+        t
+    }
+
+    /// f(x, u) generic over the scalar: `f64` in production, num-dual numbers in the checks
+    /// (the same code path as [`Model7::f`]). Tables are evaluated at the real parts and
+    /// lifted with their partials; the trim is solved at the real parts and its derivative
+    /// enters through one implicit-function (Newton) correction, Eq V.141.
+    pub fn f_generic<D: Scalar>(&self, x: &[D; 7], u: &[D; 3], ctx: &mut EvalContext) -> [D; 7] {
+        let o = &self.options;
+        let [r, _lon, lat, v1, v2, v3, m] = *x;
+        let [ua, ur, alpha] = *u;
+        let air = air(&o.atmosphere, o.planet.r_ref_ft, r, v1, v2, v3);
+        let mp = self.vehicle.mass_properties(m.re() * G0_FT_S2);
+        let c_ref = self.vehicle.reference().c_ref_ft;
+        let k = (D::from(mp.x_cg_ft) + dpart(m) * (mp.dx_cg_dm * G0_FT_S2)) / c_ref;
+        let aero;
+        let delta: D;
+        if o.aerodynamics {
+            match o.elevon {
+                ElevonMode::Trim => {
+                    let t = self.trim(air.mach.re(), alpha.re(), k.re(), ctx);
+                    let a = t.aero;
+                    let args0 = [air.mach, alpha, D::from(t.delta_e_rad)];
+                    delta = if t.status == TrimStatus::Converged {
+                        let cl = crate::forces::lift3(a.cl, &a.dcl, args0);
+                        let cd = crate::forces::lift3(a.cd, &a.dcd, args0);
+                        let cm = crate::forces::lift3(a.cm, &a.dcm, args0);
+                        let g = cm + k * (cd * alpha.sin() + cl * alpha.cos());
+                        D::from(t.delta_e_rad) - dpart(g) / t.g_delta
+                    } else {
+                        D::from(t.delta_e_rad)
+                    };
+                    aero = Some(a);
+                }
+                ElevonMode::Fixed(d) => {
+                    delta = D::from(d);
+                    aero = Some(
+                        self.vehicle
+                            .aero(air.mach.re(), alpha.re(), d, &mut ctx.log),
+                    );
+                }
+            }
+        } else {
+            delta = D::from(0.0);
+            aero = None;
+        }
+        let (fv, mdot, _, _, _) = forces_generic(
+            &self.vehicle,
+            o.engines,
+            aero.as_ref().map(|a| (a, [air.mach, alpha, delta])),
+            &air,
+            [v1, v2, v3],
+            alpha,
+            ua,
+            ur,
+            &mut ctx.log,
+        );
+        let (gn, gd) = o.planet.gravity.accel_generic(r, lat);
+        let t = translational(
+            r,
+            lat,
+            v1,
+            v2,
+            v3,
+            fv[0] / m + gn,
+            fv[1] / m,
+            fv[2] / m + gd,
+            o.planet.omega_rad_s,
+        );
+        [t[0], t[1], t[2], t[3], t[4], t[5], mdot]
+    }
+
+    /// f(x, u) [Eq V.70].
+    pub fn f(&self, x: &State7, u: &Control7, ctx: &mut EvalContext) -> State7 {
+        let xa: [f64; 7] = (*x).into();
+        let ua: [f64; 3] = (*u).into();
+        State7::from(self.f_generic(&xa, &ua, ctx))
+    }
+
+    /// f, f_x and f_u with analytic partials (appendix B) in one pass.
+    pub fn eval(&self, x: &State7, u: &Control7, ctx: &mut EvalContext) -> Eval7 {
+        let o = &self.options;
+        let (r, lat, v1, v2, v3, m) = (x[0], x[2], x[3], x[4], x[5], x[6]);
+        let (ua, ur, alpha) = (u[0], u[1], u[2]);
+        let air = air_grad::<N>(&o.atmosphere, o.planet.r_ref_ft, &IDX, r, [v1, v2, v3]);
+        let mut alpha_g = [0.0; N];
+        alpha_g[9] = 1.0;
+        let mut delta_g: G<N> = [0.0; N];
+        let mut delta = 0.0;
+        let mut trim = None;
+        let aero = if o.aerodynamics {
+            Some(match o.elevon {
+                ElevonMode::Trim => {
+                    let mp = self.vehicle.mass_properties(m * G0_FT_S2);
+                    let c_ref = self.vehicle.reference().c_ref_ft;
+                    let k = mp.x_cg_ft / c_ref;
+                    let mut k_g = [0.0; N];
+                    k_g[6] = mp.dx_cg_dm * G0_FT_S2 / c_ref;
+                    let t = self.trim(air.v.mach, alpha, k, ctx);
+                    delta = t.delta_e_rad;
+                    delta_g = comb(&[
+                        (t.ddelta[0], &air.mach_g),
+                        (t.ddelta[1], &alpha_g),
+                        (t.ddelta[2], &k_g),
+                    ]);
+                    trim = Some(t);
+                    t.aero
+                }
+                ElevonMode::Fixed(d) => {
+                    delta = d;
+                    self.vehicle.aero(air.v.mach, alpha, d, &mut ctx.log)
+                }
+            })
+        } else {
+            None
+        };
+        let fg = forces_grad(
+            &self.vehicle,
+            o.engines,
+            aero.as_ref().map(|a| (a, &alpha_g, &delta_g)),
+            &air,
+            &IDX,
+            [v1, v2, v3],
+            alpha,
+            &alpha_g,
+            ua,
+            ur,
+            &mut ctx.log,
+        );
+        let grav = o.planet.gravity.accel(r, lat);
+        let w = o.planet.omega_rad_s;
+        let an = fg.f[0] / m + grav.g_n;
+        let ae = fg.f[1] / m;
+        let ad = fg.f[2] / m + grav.g_d;
+        let t = translational(r, lat, v1, v2, v3, an, ae, ad, w);
+        let f = State7::from([t[0], t[1], t[2], t[3], t[4], t[5], fg.mdot]);
+        let kp = translational_partials(r, lat, v1, v2, v3, w);
+        let mut fx = SMatrix::<f64, 7, 7>::zeros();
+        let mut fu = SMatrix::<f64, 7, 3>::zeros();
+        // Kinematic / transport / Coriolis / centripetal block: columns r, lat, v1, v2, v3.
+        let kcols = [0usize, 2, 3, 4, 5];
+        for row in 0..6 {
+            for (j, &col) in kcols.iter().enumerate() {
+                fx[(row, col)] = kp[row][j];
+            }
+        }
+        // Force terms F/m: rows v1', v2', v3'.
+        for i in 0..3 {
+            let fgi = &fg.f_g[i];
+            for col in 0..7 {
+                fx[(3 + i, col)] += fgi[col] / m;
+            }
+            fx[(3 + i, 6)] -= fg.f[i] / (m * m);
+            for j in 0..3 {
+                fu[(3 + i, j)] = fgi[7 + j] / m;
+            }
+        }
+        fx[(3, 0)] += grav.dgn_dr;
+        fx[(3, 2)] += grav.dgn_dlat;
+        fx[(5, 0)] += grav.dgd_dr;
+        fx[(5, 2)] += grav.dgd_dlat;
+        for col in 0..7 {
+            fx[(6, col)] = fg.mdot_g[col];
+        }
+        for j in 0..3 {
+            fu[(6, j)] = fg.mdot_g[7 + j];
+        }
+        Eval7 {
+            f,
+            fx,
+            fu,
+            delta_e_rad: delta,
+            ddelta_e: delta_g,
+            trim,
+        }
+    }
+}

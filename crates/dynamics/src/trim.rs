@@ -1,0 +1,199 @@
+//! Elevon trim (seed Section V.B.3.f, Eqs V.86-V.89 and V.124-V.129).
+//!
+//! The moment balance about the c.g. (x_cg positive AFT of the moment reference centre, see
+//! [`crate::vehicle::MassProperties::x_cg_ft`]) is
+//! `g(delta_e) = Cm(M, alpha, delta_e) + k (CD sin(alpha) + CL cos(alpha)) = 0`, `k = x_cg / c`,
+//! which is Eq V.86 `Cm_e - K1 CD_e - K2 CL_e = K3` with the seed's forward-positive
+//! `x_CG = -x_cg`. It is solved by the warm-started secant iteration of Eqs V.127-V.129: the
+//! previous solution starts it and the second point is one degree towards zero from it.
+//! Failure modes: an iterate leaving the deflection limits is clamped to the limit; if the
+//! secant does not converge, or the limits are reached, `g` is evaluated at both limits and
+//! either a bracketed Illinois (regula falsi) search finishes the solve, or, when `g` has the
+//! same sign at both limits, there is no trim inside the limits and the limit with the smaller
+//! |g| is returned with [`TrimStatus::NoTrim`] (and a zero trim derivative).
+//!
+//! The trim derivative of Eq V.141 is, equivalently, the implicit-function derivative
+//! `d delta_e / d z = -(dg/dz) / (dg/d delta_e)` for `z` in (M, alpha, k): the seed's
+//! `C0_i + C1 A1_i + C2 A2_i` over `1 - (C1 B1 + C2 B2)` is this quotient multiplied through by
+//! `(dCm_e/d delta_e)^-1` (the dynamic pressure cancels because the balance is homogeneous in Q).
+
+use crate::vehicle::{Aero, OutOfRangeLog};
+use crate::vehicle_model::VehicleModel;
+
+/// Convergence tolerance on the moment-coefficient residual |g|.
+pub const TRIM_TOL: f64 = 1e-13;
+const MAX_SECANT: usize = 25;
+const MAX_BRACKET: usize = 200;
+
+/// Outcome of a trim solve.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TrimStatus {
+    /// Moment balance satisfied to [`TRIM_TOL`].
+    Converged,
+    /// No deflection inside the limits balances the moment; `delta_e` is at the limit with the
+    /// smaller residual.
+    NoTrim {
+        /// Moment-coefficient residual at the lower limit.
+        g_at_min: f64,
+        /// Moment-coefficient residual at the upper limit.
+        g_at_max: f64,
+    },
+}
+
+/// Result of [`trim_elevon`].
+#[derive(Debug, Clone, Copy)]
+pub struct TrimResult {
+    /// Trim deflection [rad] (TE up positive).
+    pub delta_e_rad: f64,
+    /// Moment-coefficient residual g at `delta_e_rad`.
+    pub residual: f64,
+    /// dg/d delta_e at the solution [1/rad].
+    pub g_delta: f64,
+    /// d delta_e/dM, d delta_e/d alpha, d delta_e/dk (zero when not converged).
+    pub ddelta: [f64; 3],
+    /// Aerodynamics at the solution.
+    pub aero: Aero,
+    /// Aerodynamic evaluations used.
+    pub evaluations: u32,
+    /// Outcome.
+    pub status: TrimStatus,
+}
+
+#[inline]
+fn moment(a: &Aero, k: f64, s: f64, c: f64) -> f64 {
+    a.cm + k * (a.cd * s + a.cl * c)
+}
+
+/// Solve the elevon trim at Mach `mach`, angle of attack `alpha` [rad] and `k = x_cg / c`,
+/// starting from `warm` [rad] (the previous solution).
+pub fn trim_elevon<V: VehicleModel + ?Sized>(
+    vehicle: &V,
+    mach: f64,
+    alpha: f64,
+    k: f64,
+    warm: f64,
+    log: &mut OutOfRangeLog,
+) -> TrimResult {
+    let lim = vehicle.limits();
+    let (lo, hi) = (lim.delta_e_min_rad, lim.delta_e_max_rad);
+    let (s, c) = alpha.sin_cos();
+    let mut evals = 0u32;
+    let mut eval = |d: f64, log: &mut OutOfRangeLog| {
+        evals += 1;
+        let a = vehicle.aero(mach, alpha, d, log);
+        (moment(&a, k, s, c), a)
+    };
+    let one_deg = 1.0f64.to_radians();
+    let mut d0 = warm.clamp(lo, hi);
+    let mut d1 = if d0.abs() < one_deg {
+        d0 + one_deg
+    } else {
+        d0 - one_deg * d0.signum()
+    };
+    d1 = d1.clamp(lo, hi);
+    let (mut g0, mut a0) = eval(d0, log);
+    let mut best = (d0, g0, a0);
+    if g0.abs() > TRIM_TOL {
+        let (mut g1, mut a1) = eval(d1, log);
+        if g1.abs() < best.1.abs() {
+            best = (d1, g1, a1);
+        }
+        let mut clamped_hits = 0;
+        for _ in 0..MAX_SECANT {
+            if g1.abs() <= TRIM_TOL {
+                break;
+            }
+            let den = g1 - g0;
+            if den == 0.0 || d1 == d0 {
+                break;
+            }
+            let mut d2 = d1 - g1 * (d1 - d0) / den;
+            if !(lo..=hi).contains(&d2) {
+                d2 = d2.clamp(lo, hi);
+                clamped_hits += 1;
+                if clamped_hits > 2 {
+                    break;
+                }
+            }
+            (d0, g0, a0) = (d1, g1, a1);
+            d1 = d2;
+            (g1, a1) = eval(d1, log);
+            if g1.abs() < best.1.abs() {
+                best = (d1, g1, a1);
+            }
+        }
+        let _ = a0;
+    }
+    if best.1.abs() > TRIM_TOL {
+        // Secant failed or left the limits: bracket on the limits.
+        let (gl, al) = eval(lo, log);
+        let (gh, ah) = eval(hi, log);
+        if gl.signum() == gh.signum() {
+            let (d, g, a) = if gl.abs() < gh.abs() {
+                (lo, gl, al)
+            } else {
+                (hi, gh, ah)
+            };
+            let g_delta = a.dcm[2] + k * (a.dcd[2] * s + a.dcl[2] * c);
+            return TrimResult {
+                delta_e_rad: d,
+                residual: g,
+                g_delta,
+                ddelta: [0.0; 3],
+                aero: a,
+                evaluations: evals,
+                status: TrimStatus::NoTrim {
+                    g_at_min: gl,
+                    g_at_max: gh,
+                },
+            };
+        }
+        // Illinois regula falsi on [lo, hi].
+        let (mut xa, mut fa, mut xb, mut fb) = (lo, gl, hi, gh);
+        let mut side = 0i32;
+        best = if gl.abs() < gh.abs() {
+            (lo, gl, al)
+        } else {
+            (hi, gh, ah)
+        };
+        for _ in 0..MAX_BRACKET {
+            let xc = (xa * fb - xb * fa) / (fb - fa);
+            let (fc, ac) = eval(xc, log);
+            if fc.abs() < best.1.abs() {
+                best = (xc, fc, ac);
+            }
+            if fc.abs() <= TRIM_TOL || (xb - xa).abs() < 1e-15 {
+                break;
+            }
+            if fc.signum() == fb.signum() {
+                xb = xc;
+                fb = fc;
+                if side == -1 {
+                    fa *= 0.5;
+                }
+                side = -1;
+            } else {
+                xa = xc;
+                fa = fc;
+                if side == 1 {
+                    fb *= 0.5;
+                }
+                side = 1;
+            }
+        }
+    }
+    let (d, g, a) = best;
+    let g_delta = a.dcm[2] + k * (a.dcd[2] * s + a.dcl[2] * c);
+    let g_m = a.dcm[0] + k * (a.dcd[0] * s + a.dcl[0] * c);
+    let g_a = a.dcm[1] + k * (a.dcd[1] * s + a.cd * c + a.dcl[1] * c - a.cl * s);
+    let g_k = a.cd * s + a.cl * c;
+    TrimResult {
+        delta_e_rad: d,
+        residual: g,
+        g_delta,
+        ddelta: [-g_m / g_delta, -g_a / g_delta, -g_k / g_delta],
+        aero: a,
+        evaluations: evals,
+        status: TrimStatus::Converged,
+    }
+}

@@ -1,0 +1,537 @@
+//! The data-driven example vehicle: the NASA TM-102610 winged-cone (Draper 1991 seed,
+//! section V.B.1), loaded from a `vehicle.toml` that names every table file and parameter.
+//!
+//! INTERFACE NOTE (vehicle helper -> dynamics helper):
+//! * [`MassProperties::x_cg_ft`] is positive AFT of the moment reference centre (TM-102610
+//!   convention), i.e. `x_cg_ft = -(seed Eq. V.14)`. The moment about the c.g. is
+//!   `M_cg = M_mrc + x_cg_ft (D sin(alpha) + L cos(alpha))`: this is the seed's Eq. V.29/V.80 with
+//!   its `x_CG = -x_cg_ft` (and in Eqs. V.87-V.89 use `x_CG / c = -x_cg_ft / c`). Proof of the sign:
+//!   `tests/vehicle.rs::trim_deflection_reverses_near_mach_4` (see [`mass`]).
+//! * [`Rocket::x_arm_ft`] is the gimbal point AFT of the MRC, same convention: the rocket's arm about
+//!   the c.g. is `x_arm_ft - x_cg_ft` (seed Eq. V.29's `x_R - x_CG` with both measured forward).
+//! * `delta_e` is positive trailing edge UP (TM p. 6): positive deflection gives negative dCL and
+//!   positive (nose-up) dCm. [`Aero::cm`] is about the MRC and excludes the Cmq term (the caller
+//!   adds `cmq * q c / (2 V)`, Eq. V.33) and the c.g. transfer.
+//! * Extra public items: [`Reference::mrc_from_nose_ft`], [`Limits`] fields (alpha range, phi_max),
+//!   [`Rocket`] throttle range and gimbal limit, [`Vehicle::table`].
+//!
+//! # Model
+//! * Aerodynamics (Eqs. V.31-V.33): `CL = CL_a(M, alpha) + k dCL(M, alpha, delta_e)`, likewise CD
+//!   and Cm, with `k = aero.elevon_multiplier` (2: left + right elevon in unison, V.B.1.b), and
+//!   `Cmq(M, alpha)`. Angles enter in rad; the tables are in deg and the partials carry the chain
+//!   rule factor (180/pi) from [`crate::units`].
+//! * Propulsion: `CT(phi, M, q)` \[ft^2\] with thrust `T = q CT` (Eq. V.30) and `Isp(phi, M, q)` \[s\]
+//!   (fuel flow `T / Isp`).
+//! * Mass properties: Eqs. V.14-V.15 against mass in lbm ([`mass`]).
+//! * Every out-of-range table evaluation is recorded in an [`OutOfRangeLog`] naming the table, the
+//!   axis, the value, the table range and the extrapolation policy of `vehicle.toml`.
+//!
+//! ```
+//! use hsv_dynamics::vehicle::{OutOfRangeLog, Vehicle};
+//! let v = Vehicle::winged_cone();
+//! let mut log = OutOfRangeLog::new();
+//! let a = v.aero(6.0, 4f64.to_radians(), 0.0, &mut log);
+//! assert!(a.cl > 0.0 && a.cd > 0.0 && log.is_empty());
+//! let p = v.propulsion(1.0, 25.3, 1000.0, &mut log);
+//! assert!(p.ct_ft2 > 0.0);
+//! assert!(log.to_string().contains("propulsion.ct evaluated at mach = 25.3"));
+//! let m = v.mass_properties(295_000.0);
+//! assert!((m.x_cg_ft - 9.42).abs() < 0.01);
+//! ```
+
+mod config;
+mod error;
+mod log;
+pub mod mass;
+mod table;
+
+use std::path::Path;
+
+use hsv_tables::TableSet;
+
+pub use error::VehicleError;
+pub use log::{LOG_CAPACITY, OutOfRangeEntry, OutOfRangeLog, Policy, Side};
+pub use mass::{MassModel, MassProperties, Polynomial};
+pub use table::VehicleTable;
+
+use config::{Check, TableRef, VehicleFile, XcgPositive};
+use table::{ALPHA, AxisSpec, DELTA_E, MACH, MAX_AXES, PHI, Q_PSF};
+
+use crate::units;
+
+/// Reference geometry of the aerodynamic coefficients.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Reference {
+    /// Reference (wing) area S_ref \[ft^2\].
+    pub s_ref_ft2: f64,
+    /// Longitudinal reference length c (mean aerodynamic chord) \[ft\].
+    pub c_ref_ft: f64,
+    /// Lateral reference length b (span) \[ft\].
+    pub b_ref_ft: f64,
+    /// Moment reference centre, distance from the nose \[ft\].
+    pub mrc_from_nose_ft: f64,
+}
+
+/// Control and envelope limits.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Limits {
+    /// Lowest elevon deflection \[rad\] (TE up positive).
+    pub delta_e_min_rad: f64,
+    /// Highest elevon deflection \[rad\].
+    pub delta_e_max_rad: f64,
+    /// Lowest angle of attack of the aero data \[rad\]; beyond it tables extrapolate.
+    pub alpha_min_rad: f64,
+    /// Highest angle of attack of the aero data \[rad\].
+    pub alpha_max_rad: f64,
+    /// Highest air-breathing equivalence ratio for optimizers \[-\].
+    pub phi_max: f64,
+}
+
+/// The leg-3 rocket (seed V.B.1.b): constant Isp, throttle, maximum thrust, gimbal arm.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Rocket {
+    /// Specific impulse \[s\] (constant).
+    pub isp_s: f64,
+    /// Thrust at full throttle \[lbf\].
+    pub thrust_max_lbf: f64,
+    /// Lowest throttle Phi_R \[-\].
+    pub throttle_min: f64,
+    /// Highest throttle Phi_R \[-\].
+    pub throttle_max: f64,
+    /// Gimbal point AFT of the moment reference centre \[ft\] (arm about the c.g.: `x_arm_ft - x_cg_ft`).
+    pub x_arm_ft: f64,
+    /// Largest gimbal deflection delta_R \[rad\].
+    pub gimbal_max_rad: f64,
+}
+
+/// Aerodynamic coefficients and their partials with respect to (Mach, alpha \[rad\], delta_e \[rad\]).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Aero {
+    /// Lift coefficient CL (basic + elevons).
+    pub cl: f64,
+    /// Drag coefficient CD (basic + elevons).
+    pub cd: f64,
+    /// Pitching-moment coefficient about the MRC (basic + elevons; no Cmq term, no c.g. transfer).
+    pub cm: f64,
+    /// Pitch-damping derivative Cmq per rad of `q c / (2 V)`.
+    pub cmq: f64,
+    /// dCL / d(Mach, alpha, delta_e).
+    pub dcl: [f64; 3],
+    /// dCD / d(Mach, alpha, delta_e).
+    pub dcd: [f64; 3],
+    /// dCm / d(Mach, alpha, delta_e).
+    pub dcm: [f64; 3],
+    /// dCmq / d(Mach, alpha, delta_e) (the last is 0).
+    pub dcmq: [f64; 3],
+}
+
+/// Air-breathing propulsion and partials with respect to (phi, Mach, q_psf).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Propulsion {
+    /// Thrust coefficient CT \[ft^2\]: thrust T = q CT \[lbf\].
+    pub ct_ft2: f64,
+    /// Specific impulse \[s\]: fuel flow = T / Isp \[lbm/s\].
+    pub isp_s: f64,
+    /// dCT / d(phi, Mach, q_psf).
+    pub dct: [f64; 3],
+    /// dIsp / d(phi, Mach, q_psf).
+    pub disp: [f64; 3],
+}
+
+/// The vehicle model: reference geometry, tables, mass properties, rocket and limits.
+#[derive(Debug, Clone)]
+pub struct Vehicle {
+    /// Name from the vehicle file.
+    pub name: String,
+    /// Reference geometry.
+    pub reference: Reference,
+    /// Mass-property model (Eqs. V.14-V.15).
+    pub mass: MassModel,
+    /// Leg-3 rocket.
+    pub rocket: Rocket,
+    /// Control and envelope limits.
+    pub limits: Limits,
+    /// Multiplier of the elevon table (2 = both elevons in unison).
+    pub elevon_multiplier: f64,
+    basic: VehicleTable,
+    elevon: VehicleTable,
+    cmq: VehicleTable,
+    ct: VehicleTable,
+    isp: VehicleTable,
+}
+
+/// Table keys of `vehicle.toml`, in the order of [`Vehicle::tables`].
+pub const TABLE_KEYS: [&str; 5] = [
+    "aero.basic",
+    "aero.elevon",
+    "aero.cmq",
+    "propulsion.ct",
+    "propulsion.isp",
+];
+
+const EMBEDDED_TOML: &str = include_str!("../../../../data/winged-cone/vehicle.toml");
+const EMBEDDED_FILES: [(&str, &str); 5] = [
+    (
+        "aero_basic.csv",
+        include_str!("../../../../data/winged-cone/aero_basic.csv"),
+    ),
+    (
+        "aero_elevon.csv",
+        include_str!("../../../../data/winged-cone/aero_elevon.csv"),
+    ),
+    (
+        "aero_cmq.csv",
+        include_str!("../../../../data/winged-cone/aero_cmq.csv"),
+    ),
+    (
+        "propulsion_ct.csv",
+        include_str!("../../../../data/winged-cone/propulsion_ct.csv"),
+    ),
+    (
+        "propulsion_isp.csv",
+        include_str!("../../../../data/winged-cone/propulsion_isp.csv"),
+    ),
+];
+
+impl Vehicle {
+    /// Load a vehicle file; table files are resolved relative to its directory.
+    /// Errors name the file, the field and the allowed range.
+    pub fn load(path: &Path) -> Result<Vehicle, VehicleError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| VehicleError::Io {
+            file: file.clone(),
+            message: e.to_string(),
+        })?;
+        let dir = path.parent().unwrap_or_else(|| Path::new(""));
+        Self::from_toml_str_with(&text, &file, &|rel: &str| {
+            let p = dir.join(rel);
+            let name = p.display().to_string();
+            std::fs::read_to_string(&p)
+                .map(|t| (name.clone(), t))
+                .map_err(|e| (name, e.to_string()))
+        })
+    }
+
+    /// The embedded default: `data/winged-cone/vehicle.toml` and its tables, compiled in
+    /// (parsed once per process; later calls clone, which shares the tables).
+    pub fn winged_cone() -> Vehicle {
+        static EMBEDDED: std::sync::OnceLock<Vehicle> = std::sync::OnceLock::new();
+        EMBEDDED.get_or_init(Self::parse_embedded).clone()
+    }
+
+    fn parse_embedded() -> Vehicle {
+        Self::from_toml_str_with(
+            EMBEDDED_TOML,
+            "data/winged-cone/vehicle.toml (embedded)",
+            &|rel: &str| {
+                EMBEDDED_FILES
+                    .iter()
+                    .find(|(n, _)| *n == rel)
+                    .map(|(n, t)| (format!("data/winged-cone/{n} (embedded)"), t.to_string()))
+                    .ok_or_else(|| (rel.to_string(), "not embedded".to_string()))
+            },
+        )
+        .expect("the embedded winged-cone data are valid (tested)")
+    }
+
+    /// Build from the text of a vehicle file; `read(relative_path)` returns
+    /// `(display name, text)` of a table file or `(display name, error message)`.
+    #[allow(clippy::type_complexity)]
+    pub fn from_toml_str_with(
+        text: &str,
+        file: &str,
+        read: &dyn Fn(&str) -> Result<(String, String), (String, String)>,
+    ) -> Result<Vehicle, VehicleError> {
+        let vf: VehicleFile = config::parse(file, text)?;
+        let ck = Check { file };
+        let r = &vf.reference;
+        let reference = Reference {
+            s_ref_ft2: ck.range("reference.s_ref_ft2", r.s_ref_ft2, 0.0, 1e6, true)?,
+            c_ref_ft: ck.range("reference.c_ref_ft", r.c_ref_ft, 0.0, 1e4, true)?,
+            b_ref_ft: ck.range("reference.b_ref_ft", r.b_ref_ft, 0.0, 1e4, true)?,
+            mrc_from_nose_ft: ck.range(
+                "reference.mrc_from_nose_ft",
+                r.mrc_from_nose_ft,
+                0.0,
+                1e4,
+                false,
+            )?,
+        };
+        let elevon_multiplier = ck.range(
+            "aero.elevon_multiplier",
+            vf.aero.elevon_multiplier,
+            0.0,
+            10.0,
+            false,
+        )?;
+
+        let rk = &vf.rocket;
+        let rocket = Rocket {
+            isp_s: ck.range("rocket.isp_s", rk.isp_s, 0.0, 1e4, true)?,
+            thrust_max_lbf: ck.range(
+                "rocket.thrust_max_lbf",
+                rk.thrust_max_lbf,
+                0.0,
+                1e8,
+                false,
+            )?,
+            throttle_min: ck.range("rocket.throttle_min", rk.throttle_min, 0.0, 1.0, false)?,
+            throttle_max: ck.range("rocket.throttle_max", rk.throttle_max, 0.0, 1.0, true)?,
+            x_arm_ft: ck.range("rocket.x_arm_ft", rk.x_arm_ft, -1e4, 1e4, false)?,
+            gimbal_max_rad: units::deg_to_rad(ck.range(
+                "rocket.gimbal_max_deg",
+                rk.gimbal_max_deg,
+                0.0,
+                90.0,
+                false,
+            )?),
+        };
+        if rocket.throttle_min > rocket.throttle_max {
+            return Err(ck.invalid(
+                "rocket.throttle_min",
+                format!(
+                    "{} exceeds rocket.throttle_max = {}",
+                    rocket.throttle_min, rocket.throttle_max
+                ),
+            ));
+        }
+
+        let lm = &vf.limits;
+        let de_min = ck.range(
+            "limits.delta_e_min_deg",
+            lm.delta_e_min_deg,
+            -90.0,
+            0.0,
+            false,
+        )?;
+        let de_max = ck.range(
+            "limits.delta_e_max_deg",
+            lm.delta_e_max_deg,
+            0.0,
+            90.0,
+            false,
+        )?;
+        let a_min = ck.range("limits.alpha_min_deg", lm.alpha_min_deg, -90.0, 90.0, false)?;
+        let a_max = ck.range("limits.alpha_max_deg", lm.alpha_max_deg, -90.0, 90.0, false)?;
+        if a_min >= a_max {
+            return Err(ck.invalid(
+                "limits.alpha_min_deg",
+                format!("{a_min} must be below limits.alpha_max_deg = {a_max}"),
+            ));
+        }
+        if de_min >= de_max {
+            return Err(ck.invalid(
+                "limits.delta_e_min_deg",
+                format!("{de_min} must be below limits.delta_e_max_deg = {de_max}"),
+            ));
+        }
+        let limits = Limits {
+            delta_e_min_rad: units::deg_to_rad(de_min),
+            delta_e_max_rad: units::deg_to_rad(de_max),
+            alpha_min_rad: units::deg_to_rad(a_min),
+            alpha_max_rad: units::deg_to_rad(a_max),
+            phi_max: ck.range("limits.phi_max", lm.phi_max, 0.0, 100.0, true)?,
+        };
+
+        let mass = build_mass(&ck, &vf)?;
+
+        let load = |key: &'static str,
+                    tref: &TableRef,
+                    axes: &[AxisSpec],
+                    vars: &[&str]|
+         -> Result<VehicleTable, VehicleError> {
+            let field = format!("{key}.file");
+            let (name, text) = read(&tref.file).map_err(|(name, message)| VehicleError::Io {
+                file: format!("{name} (named by {file} field `{field}`)"),
+                message,
+            })?;
+            let lower = tref.file.to_ascii_lowercase();
+            let set = if lower.ends_with(".csv") {
+                TableSet::from_csv_str(&text, &name)
+            } else if lower.ends_with(".toml") {
+                TableSet::from_toml_str(&text, &name)
+            } else {
+                return Err(ck.invalid(
+                    &field,
+                    format!("`{}`: a table file must end in .csv or .toml", tref.file),
+                ));
+            }
+            .map_err(|source| VehicleError::Table {
+                file: file.to_string(),
+                field: field.clone(),
+                table_file: name.clone(),
+                source: Box::new(source),
+            })?;
+            VehicleTable::build(&ck, key, tref, &set, axes, vars)
+        };
+        let basic = load(
+            "aero.basic",
+            &vf.aero.basic,
+            &[MACH, ALPHA],
+            &["cl", "cd", "cm"],
+        )?;
+        let elevon = load(
+            "aero.elevon",
+            &vf.aero.elevon,
+            &[MACH, ALPHA, DELTA_E],
+            &["dcl", "dcd", "dcm"],
+        )?;
+        let cmq = load("aero.cmq", &vf.aero.cmq, &[MACH, ALPHA], &["cmq_per_rad"])?;
+        let ct = load(
+            "propulsion.ct",
+            &vf.propulsion.ct,
+            &[PHI, MACH, Q_PSF],
+            &["ct_ft2"],
+        )?;
+        let isp = load(
+            "propulsion.isp",
+            &vf.propulsion.isp,
+            &[PHI, MACH, Q_PSF],
+            &["isp_s"],
+        )?;
+        Ok(Vehicle {
+            name: vf.name.clone(),
+            reference,
+            mass,
+            rocket,
+            limits,
+            elevon_multiplier,
+            basic,
+            elevon,
+            cmq,
+            ct,
+            isp,
+        })
+    }
+
+    /// Aerodynamic coefficients at (Mach, alpha \[rad\], delta_e \[rad\], TE up positive) with their
+    /// partials (Eqs. V.31-V.33 without the Cmq rate term). Allocation-free; out-of-range axes are
+    /// recorded in `log`.
+    #[inline]
+    pub fn aero(&self, mach: f64, alpha: f64, delta_e: f64, log: &mut OutOfRangeLog) -> Aero {
+        let mut vb = [0.0; 3];
+        let mut gb = [[0.0; MAX_AXES]; 3];
+        self.basic.eval(&[mach, alpha], &mut vb, &mut gb, log);
+        let mut ve = [0.0; 3];
+        let mut ge = [[0.0; MAX_AXES]; 3];
+        self.elevon
+            .eval(&[mach, alpha, delta_e], &mut ve, &mut ge, log);
+        let mut vq = [0.0; 1];
+        let mut gq = [[0.0; MAX_AXES]; 1];
+        self.cmq.eval(&[mach, alpha], &mut vq, &mut gq, log);
+        let k = self.elevon_multiplier;
+        let sum = |b: usize| -> (f64, [f64; 3]) {
+            (
+                vb[b] + k * ve[b],
+                [
+                    gb[b][0] + k * ge[b][0],
+                    gb[b][1] + k * ge[b][1],
+                    k * ge[b][2],
+                ],
+            )
+        };
+        let (cl, dcl) = sum(0);
+        let (cd, dcd) = sum(1);
+        let (cm, dcm) = sum(2);
+        Aero {
+            cl,
+            cd,
+            cm,
+            cmq: vq[0],
+            dcl,
+            dcd,
+            dcm,
+            dcmq: [gq[0][0], gq[0][1], 0.0],
+        }
+    }
+
+    /// Air-breathing thrust coefficient CT \[ft^2\] (T = q CT) and Isp \[s\] at (phi, Mach, q \[psf\]),
+    /// with partials. Allocation-free; out-of-range axes are recorded in `log`.
+    #[inline]
+    pub fn propulsion(
+        &self,
+        phi: f64,
+        mach: f64,
+        q_psf: f64,
+        log: &mut OutOfRangeLog,
+    ) -> Propulsion {
+        let x = [phi, mach, q_psf];
+        let mut vc = [0.0; 1];
+        let mut gc = [[0.0; MAX_AXES]; 1];
+        self.ct.eval(&x, &mut vc, &mut gc, log);
+        let mut vi = [0.0; 1];
+        let mut gi = [[0.0; MAX_AXES]; 1];
+        self.isp.eval(&x, &mut vi, &mut gi, log);
+        Propulsion {
+            ct_ft2: vc[0],
+            isp_s: vi[0],
+            dct: gc[0],
+            disp: gi[0],
+        }
+    }
+
+    /// Mass properties (Eqs. V.14-V.15) at `mass_lbm`; x_cg positive AFT of the MRC (see [`mass`]).
+    #[inline]
+    pub fn mass_properties(&self, mass_lbm: f64) -> MassProperties {
+        self.mass.eval(mass_lbm)
+    }
+
+    /// The five tables, in the order of [`TABLE_KEYS`].
+    pub fn tables(&self) -> [&VehicleTable; 5] {
+        [&self.basic, &self.elevon, &self.cmq, &self.ct, &self.isp]
+    }
+
+    /// The table with `vehicle.toml` key `key` (e.g. `"aero.elevon"`).
+    pub fn table(&self, key: &str) -> Option<&VehicleTable> {
+        self.tables().into_iter().find(|t| t.key() == key)
+    }
+}
+
+fn build_mass(ck: &Check<'_>, vf: &VehicleFile) -> Result<MassModel, VehicleError> {
+    let m = &vf.mass;
+    let mass_min = ck.range("mass.mass_min_lbm", m.mass_min_lbm, 0.0, 1e8, true)?;
+    let mass_max = ck.range("mass.mass_max_lbm", m.mass_max_lbm, 0.0, 1e8, true)?;
+    if mass_min >= mass_max {
+        return Err(ck.invalid(
+            "mass.mass_min_lbm",
+            format!("{mass_min} must be below mass.mass_max_lbm = {mass_max}"),
+        ));
+    }
+    let poly = |field: &str, c: &[f64]| -> Result<Polynomial, VehicleError> {
+        if c.is_empty() || c.len() > 8 {
+            return Err(ck.invalid(
+                field,
+                format!("{} coefficients given; 1 to 8 are allowed", c.len()),
+            ));
+        }
+        if let Some((i, v)) = c.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(ck.invalid(field, format!("coefficient {i} = {v} is not finite")));
+        }
+        Ok(Polynomial { coeffs: c.to_vec() })
+    };
+    let mut x_cg = poly("mass.x_cg_ft", &m.x_cg_ft)?;
+    if m.x_cg_positive == XcgPositive::Forward {
+        x_cg.coeffs.iter_mut().for_each(|c| *c = -*c);
+    }
+    let iyy = poly("mass.iyy_slugft2", &m.iyy_slugft2)?;
+    // Physical check: I_yy > 0 over the stated mass range (9 samples).
+    for k in 0..=8 {
+        let mm = mass_min + (mass_max - mass_min) * k as f64 / 8.0;
+        let (i, _) = iyy.eval(mm);
+        if !(i > 0.0 && i.is_finite()) {
+            return Err(ck.invalid(
+                "mass.iyy_slugft2",
+                format!("I_yy({mm} lbm) = {i} slug ft^2; it must be positive over [mass_min_lbm, mass_max_lbm]"),
+            ));
+        }
+    }
+    Ok(MassModel {
+        x_cg_ft: x_cg,
+        iyy_slugft2: iyy,
+        mass_min_lbm: mass_min,
+        mass_max_lbm: mass_max,
+    })
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,263 @@
+//! One vehicle table: a table file's variables on a shared grid, with the axis
+//! units converted (deg <-> rad by the axis-name suffix), the per-axis
+//! extrapolation policy of `vehicle.toml`, and out-of-range logging.
+
+use hsv_tables::{Extrapolate, Scheme, Slopes, Table, TableOptions, TableSet};
+
+use super::config::{Check, PolicyName, SchemeName, SlopesName, TableRef};
+use super::error::VehicleError;
+use super::log::{OutOfRangeLog, Policy};
+use crate::units;
+
+/// Largest axis count of a vehicle table.
+pub(crate) const MAX_AXES: usize = 3;
+
+/// One axis the model needs: accepted file names and, per name, the factor that
+/// turns the model's coordinate (rad for angles) into the file's coordinate.
+pub(crate) struct AxisSpec {
+    pub accepted: &'static [(&'static str, f64)],
+}
+
+/// Angles given in degrees: model coordinate \[rad\] x DEG_PER_RAD = table coordinate \[deg\].
+const DEG: f64 = units::DEG_PER_RAD;
+
+pub(crate) const MACH: AxisSpec = AxisSpec {
+    accepted: &[("mach", 1.0)],
+};
+pub(crate) const ALPHA: AxisSpec = AxisSpec {
+    accepted: &[("alpha_deg", DEG), ("alpha_rad", 1.0)],
+};
+pub(crate) const DELTA_E: AxisSpec = AxisSpec {
+    accepted: &[("delta_e_deg", DEG), ("delta_e_rad", 1.0)],
+};
+pub(crate) const PHI: AxisSpec = AxisSpec {
+    accepted: &[("phi", 1.0)],
+};
+pub(crate) const Q_PSF: AxisSpec = AxisSpec {
+    accepted: &[("q_psf", 1.0)],
+};
+
+/// The variables of one vehicle table, evaluated together.
+#[derive(Debug, Clone)]
+pub struct VehicleTable {
+    key: &'static str,
+    file: String,
+    ndim: usize,
+    axis_names: [&'static str; MAX_AXES],
+    scale: [f64; MAX_AXES],
+    lo: [f64; MAX_AXES],
+    hi: [f64; MAX_AXES],
+    policy: [Policy; MAX_AXES],
+    vars: Vec<Table>,
+}
+
+impl VehicleTable {
+    /// Build from a parsed table set, checking axes (names, order) and variables.
+    pub(crate) fn build(
+        check: &Check<'_>,
+        key: &'static str,
+        tref: &TableRef,
+        set: &TableSet,
+        axes: &[AxisSpec],
+        vars: &[&str],
+    ) -> Result<VehicleTable, VehicleError> {
+        let field = format!("{key}.file");
+        let found = set.axis_names();
+        let expected = axes
+            .iter()
+            .map(|a| {
+                a.accepted
+                    .iter()
+                    .map(|(n, _)| *n)
+                    .collect::<Vec<_>>()
+                    .join("|")
+            })
+            .collect::<Vec<_>>()
+            .join(", ");
+        let mismatch = || VehicleError::AxisMismatch {
+            file: check.file.to_string(),
+            field: field.clone(),
+            table_file: set.source().to_string(),
+            found: found.join(", ").into(),
+            expected: expected.as_str().into(),
+        };
+        if found.len() != axes.len() {
+            return Err(mismatch());
+        }
+        let mut axis_names = [""; MAX_AXES];
+        let mut scale = [1.0; MAX_AXES];
+        let mut lo = [0.0; MAX_AXES];
+        let mut hi = [0.0; MAX_AXES];
+        let mut policy = [Policy::Clamp; MAX_AXES];
+        let mut opts = TableOptions::scheme(match tref.scheme {
+            SchemeName::Draper => Scheme::Draper,
+            SchemeName::TensorHermite => Scheme::TensorHermite,
+            SchemeName::Linear => Scheme::Linear,
+        })
+        .with_slopes(match tref.slopes {
+            SlopesName::Draper => Slopes::Draper,
+            SlopesName::Monotone => Slopes::MonotoneFritschCarlson,
+        });
+        for (i, spec) in axes.iter().enumerate() {
+            let (name, s) = spec
+                .accepted
+                .iter()
+                .find(|(n, _)| *n == found[i])
+                .copied()
+                .ok_or_else(mismatch)?;
+            axis_names[i] = name;
+            scale[i] = s;
+            let ax = &set.axes()[i];
+            lo[i] = ax.lo();
+            hi[i] = ax.hi();
+            let p = tref.extrapolate.get(name).ok_or_else(|| {
+                check.invalid(
+                    &format!("{key}.extrapolate"),
+                    format!(
+                        "no policy for axis `{name}`; give `{name} = \"clamp\"` or `\"linear\"`"
+                    ),
+                )
+            })?;
+            policy[i] = match p {
+                PolicyName::Clamp => Policy::Clamp,
+                PolicyName::Linear => Policy::Linear,
+            };
+            opts = opts.with_extrapolate(
+                i,
+                match p {
+                    PolicyName::Clamp => Extrapolate::Clamp,
+                    PolicyName::Linear => Extrapolate::LinearExtrapolate,
+                },
+            );
+        }
+        if let Some(extra) = tref
+            .extrapolate
+            .keys()
+            .find(|k| !axis_names[..axes.len()].contains(&k.as_str()))
+        {
+            return Err(check.invalid(
+                &format!("{key}.extrapolate.{extra}"),
+                format!(
+                    "`{extra}` is not an axis of the table; its axes are: {}",
+                    found.join(", ")
+                ),
+            ));
+        }
+        let mut tables = Vec::with_capacity(vars.len());
+        for v in vars {
+            if set.values(v).is_none() {
+                return Err(VehicleError::MissingVariable {
+                    file: check.file.to_string(),
+                    field: field.clone(),
+                    table_file: set.source().to_string(),
+                    var: v.to_string(),
+                    available: set.vars().join(", ").into(),
+                });
+            }
+            let t = set.table(v, opts).map_err(|source| VehicleError::Table {
+                file: check.file.to_string(),
+                field: field.clone(),
+                table_file: set.source().to_string(),
+                source: Box::new(source),
+            })?;
+            tables.push(t);
+        }
+        Ok(VehicleTable {
+            key,
+            file: set.source().to_string(),
+            ndim: axes.len(),
+            axis_names,
+            scale,
+            lo,
+            hi,
+            policy,
+            vars: tables,
+        })
+    }
+
+    /// The `vehicle.toml` key of the table (e.g. `aero.basic`).
+    pub fn key(&self) -> &'static str {
+        self.key
+    }
+
+    /// The table file it was loaded from.
+    pub fn file(&self) -> &str {
+        &self.file
+    }
+
+    /// Axis names as in the file.
+    pub fn axis_names(&self) -> &[&'static str] {
+        &self.axis_names[..self.ndim]
+    }
+
+    /// Range `[lo, hi]` of axis `i`, in the file's units.
+    pub fn range(&self, i: usize) -> (f64, f64) {
+        (self.lo[i], self.hi[i])
+    }
+
+    /// Extrapolation policy of axis `i`.
+    pub fn policy(&self, i: usize) -> Policy {
+        self.policy[i]
+    }
+
+    /// Factor from the model's coordinate to the file's (e.g. rad -> deg).
+    pub fn scale(&self, i: usize) -> f64 {
+        self.scale[i]
+    }
+
+    /// The underlying table of variable number `k` (order of the model's variable list).
+    pub fn var(&self, k: usize) -> &Table {
+        &self.vars[k]
+    }
+
+    /// Evaluate every variable at model coordinates `x` (angles in rad): values in
+    /// `val[k]`, gradients with respect to the model coordinates in `grad[k]`.
+    /// Out-of-range axes are recorded once per call in `log`.
+    #[inline]
+    pub(crate) fn eval(
+        &self,
+        x: &[f64],
+        val: &mut [f64],
+        grad: &mut [[f64; MAX_AXES]],
+        log: &mut OutOfRangeLog,
+    ) {
+        let n = self.ndim;
+        let mut xt = [0.0; MAX_AXES];
+        for i in 0..n {
+            xt[i] = x[i] * self.scale[i];
+        }
+        let mut any_oor = false;
+        for (k, t) in self.vars.iter().enumerate() {
+            let mut g = [0.0; MAX_AXES];
+            // NaN coordinates are the only error possible here (lengths are fixed by
+            // construction, policies are never `Error`): propagate NaN to the caller.
+            match t.eval_grad(&xt[..n], &mut g[..n]) {
+                Ok(e) => {
+                    val[k] = e.value;
+                    any_oor |= e.out_of_range.any();
+                }
+                Err(_) => {
+                    val[k] = f64::NAN;
+                    g = [f64::NAN; MAX_AXES];
+                }
+            }
+            for i in 0..n {
+                grad[k][i] = g[i] * self.scale[i];
+            }
+        }
+        if any_oor {
+            for (i, &xi) in xt[..n].iter().enumerate() {
+                if xi < self.lo[i] || xi > self.hi[i] {
+                    log.record(
+                        self.key,
+                        self.axis_names[i],
+                        xi,
+                        self.lo[i],
+                        self.hi[i],
+                        self.policy[i],
+                    );
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,92 @@
+//! Known optima, each solved from its documented default guess
+//! (`Benchmark::default_guess`, stated in `guess_description`).
+
+#![allow(clippy::needless_range_loop)]
+
+use hsv_problems::{Benchmark, Brachistochrone, DoubleIntegratorSwitch, OrbitRaising, Zermelo};
+use hsv_tpbvp::{Solution, solve};
+
+fn run(b: &dyn Benchmark) -> Solution {
+    let sol = solve(b, b.default_guess(), &b.default_options(), &mut ()).expect("solve");
+    eprintln!(
+        "{}: converged {} iterations {} fevals {} wall {:.4} s objective {:?} switches {:?} violation {:.2e} optimality {:.2e}",
+        b.name(),
+        sol.converged,
+        sol.iterations,
+        sol.fevals,
+        sol.wall_s,
+        b.objective(&sol),
+        sol.switches,
+        sol.violation,
+        sol.optimality
+    );
+    assert!(sol.converged, "{} did not converge", b.name());
+    sol
+}
+
+fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs()
+}
+
+#[test]
+fn brachistochrone_time() {
+    let b = Brachistochrone::default();
+    let sol = run(&b);
+    let e = rel(sol.final_time, 1.8016031);
+    assert!(e < 1e-5, "t_f = {} rel error {e:e}", sol.final_time);
+    // the guess (straight chute, 2.258 s) is far from the optimum
+    assert!(sol.history[0].final_time > 2.2);
+}
+
+#[test]
+fn zermelo_time() {
+    let b = Zermelo::default();
+    let sol = run(&b);
+    let tf = b.final_time(&sol);
+    let e = rel(tf, 5.26493205);
+    assert!(e < 1e-5, "t_f = {tf} rel error {e:e}");
+}
+
+#[test]
+fn orbit_raising_radius() {
+    let b = OrbitRaising::default();
+    let sol = run(&b);
+    let r_f = -sol.cost;
+    let e = rel(r_f, 1.5252777);
+    assert!(e < 1e-5, "r_f = {r_f} rel error {e:e}");
+}
+
+#[test]
+fn double_integrator_switch_times() {
+    let b = DoubleIntegratorSwitch;
+    let sol = run(&b);
+    let s5 = 5f64.sqrt();
+    let (t1, t2) = ((3.0 - s5) / 2.0, (3.0 + s5) / 2.0);
+    assert!(
+        (sol.switches[0] - t1).abs() < 1e-6,
+        "t_s1 = {}",
+        sol.switches[0]
+    );
+    assert!(
+        (sol.switches[1] - t2).abs() < 1e-6,
+        "t_s2 = {}",
+        sol.switches[1]
+    );
+    assert!((sol.cost - (3.0 - s5)).abs() < 1e-6, "fuel = {}", sol.cost);
+}
+
+/// Bryson's minimum time to climb (dymos data, with dymos' path bounds
+/// M <= 1.8 and h >= 100 m as Eq V.9 penalties), from the guidance-law
+/// guess (451.8 s). Reference 324.0 s within 0.2 %.
+#[test]
+fn min_time_climb_time() {
+    let b = hsv_problems::MinTimeClimb::dymos().unwrap();
+    let sol = run(&b);
+    let tf = b.final_time(&sol);
+    let e = rel(tf, 324.0);
+    assert!(e < 2e-3, "t_f = {tf} rel error {e:e}");
+    assert!(
+        sol.history[0].cost > 440.0,
+        "the guess is far from the optimum"
+    );
+}

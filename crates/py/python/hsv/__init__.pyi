@@ -1,0 +1,170 @@
+"""Type stubs of the hsv package (the compiled module hsv._hsv, re-exported)."""
+
+from os import PathLike
+from typing import Literal, Sequence, TypedDict, final, overload
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+__all__ = ["Table", "Vehicle", "atmosphere", "OutOfRangeWarning", "TrimWarning", "__version__"]
+
+__version__: str
+
+_Scheme = Literal["draper", "tensor", "linear"]
+_SlopeRule = Literal["draper", "monotone"]
+_Policy = Literal["clamp", "linear", "error"]
+_AtmosphereModel = Literal["us76", "table1km", "smooth"]
+_Units = Literal["si", "us"]
+_F64 = NDArray[np.float64]
+
+class OutOfRangeWarning(UserWarning):
+    """Points lay outside a table's grid (or the atmosphere's altitude range) and were clamped
+    or extrapolated; the message names the table, axis, grid range and the points' range."""
+
+class TrimWarning(UserWarning):
+    """Rows of a 7-state evaluation had no elevon trim inside the deflection limits."""
+
+@final
+class Table:
+    """An N-D table (1 to 6 axes) with value and gradient interpolation (hsv-tables).
+
+    ``values`` has shape ``(len(axes[0]), ..., len(axes[-1]))`` or is flat in C order.
+    ``scheme``: "draper" (seed V.A.2 dimension reduction), "tensor" (tensor-product cubic
+    Hermite, C1) or "linear". ``slopes``: "draper" (Eqs V.1-V.2) or "monotone"
+    (Fritsch-Carlson). ``extrapolate``: "clamp", "linear" or "error", or one per axis.
+    Raises ValueError for bad axes or values (message names table and axis).
+    """
+
+    def __new__(
+        cls,
+        axes: Sequence[ArrayLike],
+        values: ArrayLike,
+        scheme: _Scheme = "draper",
+        slopes: _SlopeRule = "draper",
+        extrapolate: _Policy | Sequence[_Policy] = "clamp",
+        names: Sequence[str] | None = None,
+        name: str = "table",
+    ) -> Table: ...
+    @staticmethod
+    def load(
+        path: str | PathLike[str],
+        var: str | None = None,
+        scheme: _Scheme = "draper",
+        slopes: _SlopeRule = "draper",
+        extrapolate: _Policy | Sequence[_Policy] = "clamp",
+    ) -> Table:
+        """Load a .csv (long form) or .toml table file; ``var`` may be omitted when the file
+        has one variable. OSError if unreadable, ValueError for bad content."""
+    @overload
+    def eval(self, points: ArrayLike, mask: Literal[False] = False) -> tuple[_F64, _F64]:
+        """Values (N,) and gradients (N, d) at points (N, d) [and, with mask=True, the (N, d)
+        out-of-range mask]. Out-of-range points issue one OutOfRangeWarning per call; with
+        extrapolate="error" a ValueError names the point, axis and range; NaN raises."""
+    @overload
+    def eval(self, points: ArrayLike, mask: Literal[True]) -> tuple[_F64, _F64, NDArray[np.bool_]]: ...
+    def __call__(self, points: ArrayLike) -> _F64:
+        """Values only (N,) at points (N, d): the cheaper kernel."""
+    def _rust_batch_seconds(self, points: ArrayLike, repeat: int = 5, gradient: bool = True) -> float:
+        """Benchmark helper (not API): best time of the bare Rust batch on these points."""
+    @property
+    def ndim(self) -> int: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def axis_names(self) -> list[str]: ...
+    @property
+    def axes(self) -> list[_F64]: ...
+    @property
+    def scheme(self) -> _Scheme: ...
+    @property
+    def slopes(self) -> _SlopeRule: ...
+    @property
+    def extrapolate(self) -> list[_Policy]: ...
+
+class _AtmosphereResult(TypedDict):
+    temperature: _F64
+    pressure: _F64
+    density: _F64
+    speed_of_sound: _F64
+    drho_dh: _F64
+    d2rho_dh2: _F64
+    da_dh: _F64
+    out_of_range: NDArray[np.bool_]
+
+def atmosphere(altitude: ArrayLike, model: _AtmosphereModel = "us76", units: _Units = "si") -> _AtmosphereResult:
+    """Standard-atmosphere properties and altitude derivatives at GEOMETRIC altitudes [m | ft].
+
+    Returns arrays of the altitude's shape: temperature [K | R], pressure [Pa | psf], density
+    [kg/m^3 | slug/ft^3], speed_of_sound [m/s | ft/s], drho_dh, d2rho_dh2, da_dh [1/s] and
+    out_of_range (outside -5..1000 km: extrapolated, OutOfRangeWarning).
+    """
+
+class _TrimResult(TypedDict):
+    delta_e_rad: _F64
+    residual: _F64
+    converged: NDArray[np.bool_]
+    ddelta_e: _F64
+    evaluations: NDArray[np.int64]
+
+@final
+class Vehicle:
+    """Vehicle data and the seed's 7-state (trimmed) and 9-state models (ft, s, slug, lbf, rad)."""
+
+    @staticmethod
+    def load(path: str | PathLike[str]) -> Vehicle:
+        """Load a vehicle.toml (tables relative to it). OSError / ValueError naming file and field."""
+    @staticmethod
+    def winged_cone() -> Vehicle:
+        """The embedded NASA TM-102610 winged-cone."""
+    @property
+    def name(self) -> str: ...
+    @property
+    def reference(self) -> dict[str, float]: ...
+    @property
+    def limits(self) -> dict[str, float]: ...
+    @property
+    def rocket(self) -> dict[str, float]: ...
+    def seven_state(
+        self,
+        x: ArrayLike,
+        u: ArrayLike,
+        *,
+        atmosphere: _AtmosphereModel = "smooth",
+        j2: bool = False,
+        airbreathing: bool = True,
+        rocket: bool = False,
+        elevon: float | None = None,
+        aerodynamics: bool = True,
+    ) -> tuple[_F64, _F64, _F64]:
+        """x (N, 7) = (r, nu, mu, v1, v2, v3, m), u (N, 3) = (u_a, u_R, alpha) ->
+        f (N, 7), f_x (N, 7, 7), f_u (N, 7, 3); 1-D input gives unbatched shapes."""
+    def nine_state(
+        self,
+        x: ArrayLike,
+        u: ArrayLike,
+        *,
+        atmosphere: _AtmosphereModel = "smooth",
+        j2: bool = False,
+        airbreathing: bool = True,
+        rocket: bool = False,
+        aerodynamics: bool = True,
+    ) -> tuple[_F64, _F64, _F64]:
+        """x (N, 9) = (r, nu, mu, v1, v2, v3, theta, q, m), u (N, 4) = (u_a, u_R, delta_e,
+        delta_R) -> f (N, 9), f_x (N, 9, 9), f_u (N, 9, 4)."""
+    def trim(
+        self,
+        x: ArrayLike,
+        u: ArrayLike,
+        *,
+        atmosphere: _AtmosphereModel = "smooth",
+        j2: bool = False,
+        airbreathing: bool = True,
+        rocket: bool = False,
+    ) -> _TrimResult:
+        """Elevon trim of the 7-state model at x (N, 7), u (N, 3)."""
+    def aero(self, mach: ArrayLike, alpha_rad: ArrayLike, delta_e_rad: ArrayLike) -> dict[str, _F64]:
+        """cl, cd, cm, cmq and partials dcl, dcd, dcm, dcmq (..., 3) wrt (Mach, alpha, delta_e)."""
+    def propulsion(self, phi: ArrayLike, mach: ArrayLike, q_psf: ArrayLike) -> dict[str, _F64]:
+        """ct_ft2, isp_s and partials dct, disp (..., 3) wrt (phi, Mach, q_psf)."""
+    def mass_properties(self, mass_lbm: ArrayLike) -> dict[str, _F64]:
+        """iyy_slugft2, diyy_dm, x_cg_ft (aft of the MRC), dx_cg_dm at masses [lbm]."""

@@ -1,0 +1,256 @@
+//! Criterion benches: {1-D, 2-D, 3-D, 4-D} x {value, value+gradient} x
+//! {uniform, non-uniform} x {hsv, interpn}, plus a batch of 1e5 points.
+//! Each benchmark evaluates `POINTS` points per iteration (throughput in
+//! elements, so criterion reports time per point). Grid, values and points
+//! are the ones `compare_scipy.py` rebuilds (same formulas):
+//! axis k has `n` points on [0, 1] (uniform: i/(n-1); non-uniform:
+//! (i/(n-1))^1.5), f(x) = sum_k sin(3 (k+1) x_k) + prod_k (1 + x_k) / 2,
+//! point j, coordinate k = 0.02 + 0.96 frac(0.5 + j * sqrt(p_k)), p = 2, 3, 5, 7.
+//!
+//! interpn's value+gradient is `interp_one` + `interp_one_grad` (its
+//! gradient call does not return the value).
+#![allow(clippy::needless_range_loop)]
+
+use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use hsv_tables::{Axis, BatchOut, Scheme, Table, TableOptions};
+use interpn::{MulticubicRectilinear, MulticubicRegular};
+use std::hint::black_box;
+use std::time::Duration;
+
+const POINTS: usize = 1000;
+const PRIMES: [f64; 4] = [2.0, 3.0, 5.0, 7.0];
+
+fn grid_points(n: usize, uniform: bool) -> Vec<f64> {
+    (0..n)
+        .map(|i| {
+            let u = i as f64 / (n - 1) as f64;
+            if uniform { u } else { u.powf(1.5) }
+        })
+        .collect()
+}
+
+fn f(x: &[f64]) -> f64 {
+    let s: f64 = x
+        .iter()
+        .enumerate()
+        .map(|(k, &v)| (3.0 * (k + 1) as f64 * v).sin())
+        .sum();
+    s + x.iter().map(|&v| 1.0 + v).product::<f64>() / 2.0
+}
+
+fn points(nd: usize, count: usize) -> Vec<Vec<f64>> {
+    (0..nd)
+        .map(|k| {
+            let a = PRIMES[k].sqrt();
+            (0..count)
+                .map(|j| {
+                    let v = 0.5 + j as f64 * a;
+                    0.02 + 0.96 * (v - v.floor())
+                })
+                .collect()
+        })
+        .collect()
+}
+
+fn values(grids: &[Vec<f64>]) -> Vec<f64> {
+    let mut pts: Vec<Vec<f64>> = vec![vec![]];
+    for g in grids {
+        pts = pts
+            .into_iter()
+            .flat_map(|p| {
+                g.iter().map(move |&x| {
+                    let mut q = p.clone();
+                    q.push(x);
+                    q
+                })
+            })
+            .collect();
+    }
+    pts.iter().map(|p| f(p)).collect()
+}
+
+/// Points per axis for each dimension count.
+fn size(nd: usize) -> usize {
+    match nd {
+        1 => 100,
+        2 => 40,
+        3 => 20,
+        _ => 12,
+    }
+}
+
+fn bench_dim<const N: usize>(c: &mut Criterion) {
+    for uniform in [true, false] {
+        let n = size(N);
+        let grids: Vec<Vec<f64>> = (0..N).map(|_| grid_points(n, uniform)).collect();
+        let vals = values(&grids);
+        let axes: Vec<Axis> = grids
+            .iter()
+            .enumerate()
+            .map(|(k, g)| Axis::new(&format!("x{k}"), g.clone()).unwrap())
+            .collect();
+        let tensor = Table::new(
+            "f",
+            axes.clone(),
+            vals.clone(),
+            TableOptions::scheme(Scheme::TensorHermite),
+        )
+        .unwrap();
+        let draper = Table::new(
+            "f",
+            axes.clone(),
+            vals.clone(),
+            TableOptions::scheme(Scheme::Draper),
+        )
+        .unwrap();
+        let linear = Table::new(
+            "f",
+            axes,
+            vals.clone(),
+            TableOptions::scheme(Scheme::Linear),
+        )
+        .unwrap();
+        let pts = points(N, POINTS);
+        let rows: Vec<[f64; N]> = (0..POINTS)
+            .map(|j| std::array::from_fn(|k| pts[k][j]))
+            .collect();
+        let grid_refs: [&[f64]; N] = std::array::from_fn(|k| grids[k].as_slice());
+        let dims = [n; N];
+        let starts = [0.0; N];
+        let steps = [1.0 / (n - 1) as f64; N];
+        let reg = MulticubicRegular::<f64, N>::new(dims, starts, steps, &vals, false).unwrap();
+        let rect = MulticubicRectilinear::<f64, N>::new(&grid_refs, &vals, false).unwrap();
+        let spacing = if uniform { "uniform" } else { "non-uniform" };
+        for grad in [false, true] {
+            let what = if grad { "value+gradient" } else { "value" };
+            let mut group = c.benchmark_group(format!("{N}-D/{what}/{spacing}"));
+            group.throughput(Throughput::Elements(POINTS as u64));
+            for (name, t) in [
+                ("hsv-tensor", &tensor),
+                ("hsv-draper", &draper),
+                ("hsv-linear", &linear),
+            ] {
+                group.bench_function(BenchmarkId::from_parameter(name), |b| {
+                    let mut g = [0.0; N];
+                    b.iter(|| {
+                        let mut acc = 0.0;
+                        for x in &rows {
+                            if grad {
+                                acc += t.eval_grad(black_box(x), &mut g).unwrap().value + g[0];
+                            } else {
+                                acc += t.eval(black_box(x)).unwrap().value;
+                            }
+                        }
+                        acc
+                    })
+                });
+            }
+            group.bench_function(BenchmarkId::from_parameter("interpn-cubic"), |b| {
+                b.iter(|| {
+                    let mut acc = 0.0;
+                    for x in &rows {
+                        let x = *black_box(x);
+                        if uniform {
+                            acc += reg.interp_one(x).unwrap();
+                            if grad {
+                                acc += reg.interp_one_grad(x).unwrap()[0];
+                            }
+                        } else {
+                            acc += rect.interp_one(x).unwrap();
+                            if grad {
+                                acc += rect.interp_one_grad(x).unwrap()[0];
+                            }
+                        }
+                    }
+                    acc
+                })
+            });
+            group.finish();
+        }
+    }
+}
+
+fn bench_batch(c: &mut Criterion) {
+    const NB: usize = 100_000;
+    let n = size(3);
+    let grids: Vec<Vec<f64>> = (0..3).map(|_| grid_points(n, true)).collect();
+    let vals = values(&grids);
+    let axes: Vec<Axis> = grids
+        .iter()
+        .enumerate()
+        .map(|(k, g)| Axis::new(&format!("x{k}"), g.clone()).unwrap())
+        .collect();
+    let t = Table::new(
+        "f",
+        axes,
+        vals.clone(),
+        TableOptions::scheme(Scheme::TensorHermite),
+    )
+    .unwrap();
+    let pts = points(3, NB);
+    let coords: Vec<&[f64]> = pts.iter().map(Vec::as_slice).collect();
+    let mut group = c.benchmark_group("batch-1e5/3-D/value+gradient/uniform");
+    group.throughput(Throughput::Elements(NB as u64));
+    let mut values_out = vec![0.0; NB];
+    let mut grad = vec![0.0; 3 * NB];
+    group.bench_function("hsv-tensor-eval_batch-rayon", |b| {
+        b.iter(|| {
+            t.eval_batch(
+                black_box(&coords),
+                BatchOut {
+                    values: &mut values_out,
+                    grad: Some(&mut grad),
+                    masks: None,
+                },
+            )
+            .unwrap()
+        })
+    });
+    group.bench_function("hsv-tensor-serial-loop", |b| {
+        let mut g = [0.0; 3];
+        b.iter(|| {
+            let mut acc = 0.0;
+            for j in 0..NB {
+                let x = [pts[0][j], pts[1][j], pts[2][j]];
+                acc += t.eval_grad(black_box(&x), &mut g).unwrap().value;
+            }
+            acc
+        })
+    });
+    let reg =
+        MulticubicRegular::<f64, 3>::new([n; 3], [0.0; 3], [1.0 / (n - 1) as f64; 3], &vals, false)
+            .unwrap();
+    let mut out = vec![0.0; NB];
+    let (mut g0, mut g1, mut g2) = (vec![0.0; NB], vec![0.0; NB], vec![0.0; NB]);
+    let xs: [&[f64]; 3] = [&pts[0], &pts[1], &pts[2]];
+    group.bench_function("interpn-cubic-interp+interp_grad", |b| {
+        b.iter(|| {
+            reg.interp(black_box(&xs), &mut out).unwrap();
+            let mut go: [&mut [f64]; 3] = [&mut g0, &mut g1, &mut g2];
+            reg.interp_grad(black_box(&xs), &mut go).unwrap();
+        })
+    });
+    group.finish();
+}
+
+fn config() -> Criterion {
+    Criterion::default()
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(1))
+        .sample_size(20)
+}
+
+fn benches(c: &mut Criterion) {
+    bench_dim::<1>(c);
+    bench_dim::<2>(c);
+    bench_dim::<3>(c);
+    bench_dim::<4>(c);
+    bench_batch(c);
+}
+
+criterion_group! {
+    name = tables;
+    config = config();
+    targets = benches
+}
+criterion_main!(tables);

@@ -1,0 +1,198 @@
+//! One grid axis: a name and strictly increasing breakpoints, with an O(1)
+//! cell lookup when the spacing is uniform and a bisection (optionally
+//! hinted) otherwise.
+
+use crate::error::{BuildFault, TableError};
+
+/// Relative tolerance (of the mean spacing) under which an axis counts as uniform.
+const UNIFORM_RTOL: f64 = 1e-9;
+
+/// A named, strictly increasing axis of at least two breakpoints.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Axis {
+    name: String,
+    points: Vec<f64>,
+    /// `Some(1/h)` when the spacing is uniform to [`UNIFORM_RTOL`].
+    inv_h: Option<f64>,
+    /// `1 / (points[i+1] - points[i])` for every cell.
+    inv_steps: Vec<f64>,
+}
+
+impl Axis {
+    /// Build an axis. Fails unless there are at least 2 points, all finite
+    /// and strictly increasing.
+    ///
+    /// ```
+    /// let mach = hsv_tables::Axis::new("mach", vec![0.3, 0.7, 0.9, 1.5]).unwrap();
+    /// assert!(!mach.is_uniform());
+    /// assert!(hsv_tables::Axis::new("m", vec![1.0, 1.0]).is_err());
+    /// ```
+    pub fn new(name: &str, points: Vec<f64>) -> Result<Axis, TableError> {
+        let err = |fault| TableError::Build {
+            table: name.to_string(),
+            fault,
+        };
+        if points.len() < 2 {
+            return Err(err(BuildFault::TooFewPoints {
+                axis: name.to_string(),
+                count: points.len(),
+            }));
+        }
+        for (i, &p) in points.iter().enumerate() {
+            if !p.is_finite() {
+                return Err(err(BuildFault::NonFinite {
+                    what: format!("axis `{name}`"),
+                    index: i,
+                    value: p,
+                }));
+            }
+            if i > 0 && p <= points[i - 1] {
+                return Err(err(BuildFault::NonIncreasing {
+                    axis: name.to_string(),
+                    index: i,
+                    prev: points[i - 1],
+                    value: p,
+                }));
+            }
+        }
+        let n = points.len();
+        let lo = points[0];
+        let hi = points[n - 1];
+        let h = (hi - lo) / (n - 1) as f64;
+        let uniform = h > 0.0
+            && points
+                .iter()
+                .enumerate()
+                .all(|(i, &p)| (p - (lo + i as f64 * h)).abs() <= UNIFORM_RTOL * h);
+        let inv_h = if uniform && h.is_finite() && (1.0 / h).is_finite() {
+            Some(1.0 / h)
+        } else {
+            None
+        };
+        let inv_steps = points.windows(2).map(|w| 1.0 / (w[1] - w[0])).collect();
+        Ok(Axis {
+            name: name.to_string(),
+            points,
+            inv_h,
+            inv_steps,
+        })
+    }
+
+    /// The axis name (with its unit, e.g. `alpha_deg`).
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The breakpoints, strictly increasing.
+    pub fn points(&self) -> &[f64] {
+        &self.points
+    }
+
+    /// `1 / (points[i+1] - points[i])` of every cell (precomputed).
+    pub(crate) fn inv_steps(&self) -> &[f64] {
+        &self.inv_steps
+    }
+
+    /// Number of breakpoints (at least 2).
+    pub fn len(&self) -> usize {
+        self.points.len()
+    }
+
+    /// Always false: an axis has at least two points.
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+
+    /// Lowest breakpoint.
+    pub fn lo(&self) -> f64 {
+        self.points[0]
+    }
+
+    /// Highest breakpoint.
+    pub fn hi(&self) -> f64 {
+        self.points[self.points.len() - 1]
+    }
+
+    /// True when the spacing is uniform (to 1e-9 of the spacing); such axes
+    /// get an O(1) cell lookup.
+    pub fn is_uniform(&self) -> bool {
+        self.inv_h.is_some()
+    }
+
+    /// Index `i` of the cell `[p[i], p[i+1]]` holding `x`, in `0..len-1`.
+    /// `x` below the axis gives 0, above gives the last cell; a node `p[i]`
+    /// (except the last) belongs to cell `i`. O(1) on uniform axes, bisection
+    /// otherwise.
+    #[inline(always)]
+    pub fn cell(&self, x: f64) -> usize {
+        let p = &self.points[..];
+        let last = p.len() - 2;
+        match self.inv_h {
+            Some(inv_h) => {
+                // Clamped in floating point first (NaN gives 0), so the
+                // conversion needs no saturation fix-ups.
+                let f = ((x - p[0]) * inv_h).max(0.0).min(last as f64);
+                // (through i32: a cheaper conversion; axes are far shorter than 2^31)
+                let mut i = f as i32 as usize;
+                // One-step fix-up makes the result exact despite rounding.
+                if i > 0 && x < p[i] {
+                    i -= 1;
+                } else if i < last && x >= p[i + 1] {
+                    i += 1;
+                }
+                i
+            }
+            None => p[1..=last].partition_point(|&v| v <= x),
+        }
+    }
+
+    /// As [`Axis::cell`], but first tries the cell `hint` and its right
+    /// neighbour (cheap for ordered sweeps such as a trajectory).
+    #[inline(always)]
+    pub fn cell_hinted(&self, x: f64, hint: usize) -> usize {
+        let p = &self.points[..];
+        let last = p.len() - 2;
+        if self.inv_h.is_none() && hint <= last {
+            let in_cell = |i: usize| (i == 0 || x >= p[i]) && (i == last || x < p[i + 1]);
+            if in_cell(hint) {
+                return hint;
+            }
+            if hint < last && in_cell(hint + 1) {
+                return hint + 1;
+            }
+        }
+        self.cell(x)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn uniform_and_bisection_agree() {
+        let u = Axis::new("u", (0..11).map(|i| i as f64 * 0.1).collect()).unwrap();
+        let mut pts: Vec<f64> = (0..11).map(|i| i as f64 * 0.1).collect();
+        pts[5] += 1e-3;
+        let v = Axis::new("v", pts).unwrap();
+        assert!(u.is_uniform());
+        assert!(!v.is_uniform());
+        for k in -20..140 {
+            let x = k as f64 * 0.00777;
+            let iu = u.cell(x);
+            let p = u.points();
+            assert!(iu <= 9);
+            assert!(x < p[0] || x >= p[iu], "x={x} iu={iu}");
+            assert!(x > p[10] || iu == 9 || x < p[iu + 1]);
+            let iv = v.cell(x);
+            assert_eq!(v.cell_hinted(x, 3), iv);
+            let q = v.points();
+            assert!(x < q[0] || x >= q[iv]);
+            assert!(iv == 9 || x < q[iv + 1]);
+        }
+        for (i, &p) in u.points().iter().enumerate().take(10) {
+            assert_eq!(u.cell(p), i);
+        }
+        assert_eq!(u.cell(f64::NAN), 0);
+    }
+}
