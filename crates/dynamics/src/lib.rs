@@ -21,14 +21,15 @@
 //! ## Map
 //! [`units`], [`atmosphere`], [`gravity`], [`planet`], [`vehicle`] (data), [`vehicle_model`]
 //! (the trait the models use, and an analytic test vehicle), [`eom`], [`trim`], [`model7`],
-//! [`model9`], [`derived`], [`fd`] (finite-difference checker) and [`check`] (Jacobian checks
+//! [`model9`], [`derived`], [`fd`] (the workspace's finite-difference checker, re-exported from `hsv-fdcheck`) and [`check`] (Jacobian checks
 //! against finite differences and num-dual).
 pub mod atmosphere;
 pub mod check;
 mod context;
 pub mod derived;
 pub mod eom;
-pub mod fd;
+/// The workspace's one finite-difference checker (crate `hsv-fdcheck`), re-exported.
+pub use hsv_fdcheck as fd;
 mod forces;
 pub mod gravity;
 pub mod model7;

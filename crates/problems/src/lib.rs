@@ -11,7 +11,7 @@
 //! | `zermelo` | t_f = 5.26493205 | time scaling, t_f a parameter of x0 |
 //! | `orbit-raising` | r_f = 1.5252777 | fixed t_f = 3.32 (cutoff on t) |
 //! | `double-integrator-switch` | t_s = 0.3819660, 2.6180340 | fixed t_f = 3 |
-//! | `min-time-climb` | t_f ~= 324.0 s | cutoff on energy height |
+//! | `min-time-climb` | t_f ~= 324.0 s | time scaling, t_f a parameter of x0 |
 //!
 //! Units: as each problem's statement (SI for the brachistochrone and the
 //! climb, canonical units for the others).

@@ -557,7 +557,7 @@ impl Benchmark for MinTimeClimb {
         self.guidance_guess(50)
     }
     fn guess_description(&self) -> &'static str {
-        "alpha history of a simulated altitude-tracking guidance law (straight altitude-energy schedule to 11 km, level supersonic acceleration, zoom to the apex): t_f = 451.8 s, misses the terminal conditions by a few hundred metres and about 0.2 in Mach; 50 intervals in scaled time, refined once"
+        "alpha history of a simulated altitude-tracking guidance law (straight altitude-energy schedule to 11 km, level supersonic acceleration, zoom to the apex): t_f = 451.8 s, misses the terminal conditions by a few hundred metres and about 0.2 in Mach: 50 intervals in scaled time, no refinement"
     }
     fn default_options(&self) -> SolverOptions {
         SolverOptions {
@@ -573,9 +573,11 @@ impl Benchmark for MinTimeClimb {
             // 0.1 after 3000 iterations); L-BFGS on the projected gradient
             // converges in under 1000
             quasi_newton: 20,
-            merit_rho: 0.3,
+            merit_rho: 0.1,
             adapt_v: false,
-            refinements: 1,
+            // 50 intervals give 324.058 s (better than the 60-interval
+            // collocation anchor's 324.13 s); one refinement gives 324.012 s
+            refinements: 0,
             tol_constraints: 1e-6,
             tol_optimality: 1e-8,
             max_iterations: 3000,

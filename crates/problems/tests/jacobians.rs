@@ -1,12 +1,12 @@
 //! Every analytic Jacobian of the benchmark problems against central finite
-//! differences (hsv_tpbvp::check) and against dual numbers (num-dual) through
+//! differences (hsv_fdcheck) and against dual numbers (num-dual) through
 //! the problems' generic right-hand sides; H_uu against second-order duals.
 
 #![allow(clippy::needless_range_loop)]
 
+use hsv_fdcheck::{central_jacobian as fd_jacobian, max_rel_error};
 use hsv_problems::{Brachistochrone, DoubleIntegratorSwitch, OrbitRaising, Zermelo};
 use hsv_tpbvp::Problem;
-use hsv_tpbvp::check::{fd_jacobian, max_rel_error};
 use num_dual::{Dual2_64, Dual64};
 
 type Rhs<D> = Box<dyn Fn(D, &[D], &[D]) -> Vec<D>>;

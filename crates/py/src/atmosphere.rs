@@ -2,7 +2,7 @@
 //! customary units (conversion factors from [`hsv_dynamics::units`]).
 
 use hsv_dynamics::atmosphere::{Atmosphere, AtmosphereKind, AtmosphereState, H_MAX_FT, H_MIN_FT};
-use hsv_dynamics::units::{KG_M3_PER_SLUG_FT3, M_PER_FT, PA_PER_PSF, R_PER_K, UnitSystem};
+use hsv_dynamics::units::UnitSystem;
 use numpy::IntoPyArray;
 use numpy::ndarray::{ArrayD, IxDyn};
 use pyo3::exceptions::PyValueError;
@@ -31,30 +31,6 @@ pub fn parse_model(s: &str) -> PyResult<AtmosphereKind> {
             "model `{s}`: expected \"us76\", \"table1km\" or \"smooth\""
         ))
     })
-}
-
-/// The seven output quantities in the requested system.
-fn convert(s: &AtmosphereState, units: UnitSystem) -> [f64; 7] {
-    match units {
-        UnitSystem::Us => [
-            s.temperature_r,
-            s.pressure_psf,
-            s.density_slug_ft3,
-            s.speed_of_sound_ft_s,
-            s.drho_dh,
-            s.d2rho_dh2,
-            s.da_dh,
-        ],
-        UnitSystem::Si => [
-            s.temperature_r / R_PER_K,
-            s.pressure_psf * PA_PER_PSF,
-            s.density_slug_ft3 * KG_M3_PER_SLUG_FT3,
-            s.speed_of_sound_ft_s * M_PER_FT,
-            s.drho_dh * KG_M3_PER_SLUG_FT3 / M_PER_FT,
-            s.d2rho_dh2 * KG_M3_PER_SLUG_FT3 / (M_PER_FT * M_PER_FT),
-            s.da_dh,
-        ],
-    }
 }
 
 const KEYS: [&str; 7] = [
@@ -124,7 +100,7 @@ pub fn atmosphere<'py>(
         }
         let mut oor = Vec::with_capacity(n);
         for s in &states {
-            for (c, v) in cols.iter_mut().zip(convert(s, units)) {
+            for (c, v) in cols.iter_mut().zip(s.in_units(units)) {
                 c.push(v);
             }
             oor.push(s.out_of_range);

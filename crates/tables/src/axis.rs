@@ -16,6 +16,12 @@ pub struct Axis {
     inv_h: Option<f64>,
     /// `1 / (points[i+1] - points[i])` for every cell.
     inv_steps: Vec<f64>,
+    /// Non-uniform axes: the cell holding the left end of each of
+    /// `buckets.len()` equal-width buckets over `[lo, hi]`, for an O(1)
+    /// start of the search (then a short forward scan).
+    buckets: Vec<u32>,
+    /// `buckets.len() / (hi - lo)`.
+    bucket_scale: f64,
 }
 
 impl Axis {
@@ -70,11 +76,33 @@ impl Axis {
             None
         };
         let inv_steps = points.windows(2).map(|w| 1.0 / (w[1] - w[0])).collect();
+        let (buckets, bucket_scale) = if inv_h.is_none() && n <= u32::MAX as usize {
+            let nb = 4 * (n - 1);
+            let scale = nb as f64 / (hi - lo);
+            let mut b = Vec::with_capacity(nb);
+            let mut cell = 0usize;
+            for j in 0..nb {
+                let left = lo + j as f64 / scale;
+                while cell < n - 2 && left >= points[cell + 1] {
+                    cell += 1;
+                }
+                b.push(cell as u32);
+            }
+            if scale.is_finite() {
+                (b, scale)
+            } else {
+                (Vec::new(), 0.0)
+            }
+        } else {
+            (Vec::new(), 0.0)
+        };
         Ok(Axis {
             name: name.to_string(),
             points,
             inv_h,
             inv_steps,
+            buckets,
+            bucket_scale,
         })
     }
 
@@ -142,6 +170,22 @@ impl Axis {
                 }
                 i
             }
+            None if !self.buckets.is_empty() => {
+                let nb = self.buckets.len();
+                let f = ((x - p[0]) * self.bucket_scale)
+                    .max(0.0)
+                    .min((nb - 1) as f64);
+                // A bucket's start cell may be one too high only through
+                // rounding of its left end: step back, then scan forward.
+                let mut i = self.buckets[f as i32 as usize] as usize;
+                if i > 0 && x < p[i] {
+                    i -= 1;
+                }
+                while i < last && x >= p[i + 1] {
+                    i += 1;
+                }
+                i
+            }
             None => p[1..=last].partition_point(|&v| v <= x),
         }
     }
@@ -194,5 +238,24 @@ mod tests {
             assert_eq!(u.cell(p), i);
         }
         assert_eq!(u.cell(f64::NAN), 0);
+    }
+
+    #[test]
+    fn bucket_search_equals_bisection() {
+        // strongly non-uniform, like the winged-cone Mach grid, plus a cluster
+        let pts = vec![
+            0.3, 0.7, 0.9, 1.5, 2.5, 4.0, 6.0, 10.0, 15.0, 20.0, 20.0001, 20.0002, 24.2,
+        ];
+        let a = Axis::new("mach", pts.clone()).unwrap();
+        assert!(!a.buckets.is_empty());
+        let last = pts.len() - 2;
+        let mut xs: Vec<f64> = (0..20000).map(|k| -1.0 + k as f64 * 0.00131).collect();
+        xs.extend(pts.iter().copied());
+        xs.extend(pts.iter().map(|&p| f64::from_bits(p.to_bits() - 1)));
+        for x in xs {
+            let want = pts[1..=last].partition_point(|&v| v <= x);
+            assert_eq!(a.cell(x), want, "x = {x}");
+            assert_eq!(a.cell_hinted(x, 4), want);
+        }
     }
 }

@@ -22,7 +22,6 @@
 //!   schedule, observer and typed errors.
 //! * [`quasi_newton`]: optional L-BFGS acceleration of the cost part of the
 //!   correction (off by default; an extension for ill-conditioned problems).
-//! * [`check`]: the finite-difference checker used by tests.
 //!
 //! Units: whatever the problem uses; the solver works in the problem's own
 //! units and scales by the problem's [`Scales`].
@@ -37,7 +36,6 @@
 // would obscure them.
 #![allow(clippy::needless_range_loop)]
 
-pub mod check;
 pub mod control;
 pub mod correction;
 pub mod error;

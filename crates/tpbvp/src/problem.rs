@@ -141,6 +141,23 @@ pub trait Problem {
         let _ = (t, x, u, phase, cx, cu);
     }
 
+    /// State-triggered switching condition S(t, x) of `phase` (for problems
+    /// without switch times): negative while the phase lasts; the phase ends,
+    /// and `phase + 1` begins, where S reaches zero (located within the step
+    /// like the cutoff). The costates jump there by
+    /// `lambda- = lambda+ + S_x^T (H+ - H-) / Sdot-` and
+    /// `Lambda- = Lambda+ + S_x^T Lambda+^T (f+ - f-) / Sdot-`, with
+    /// `Sdot- = S_x f- + S_t`. Default: none.
+    fn switch_condition(&self, t: f64, x: &[f64], phase: usize) -> Option<f64> {
+        let _ = (t, x, phase);
+        None
+    }
+    /// Gradient S_x (n) of the switching condition of `phase`; returns S_t.
+    fn switch_condition_gradient(&self, t: f64, x: &[f64], phase: usize, sx: &mut [f64]) -> f64 {
+        let _ = (t, x, phase, sx);
+        0.0
+    }
+
     /// Period of control component `i` if it is an angle (e.g. `2 pi`).
     /// Periodic components are unwrapped along the node history after every
     /// correction (adjacent nodes differ by less than half a period), so the

@@ -17,14 +17,14 @@
 //!
 //! and assemble the first-order sensitivities of the discretised problem:
 //! for every control node k (hat function phi_k),
-//! `G_J[k] = integral of H_u phi_k dt` with H_u = L_u + lambda^T f_u, and
+//! `G_J[k] = integral of H_u phi_k dt` with `H_u = L_u + lambda^T f_u`, and
 //! `G_Psi[k] = integral of Lambda^T f_u phi_k dt`, by Simpson's rule per
 //! step (midpoint values by cubic Hermite interpolation); for every switch
 //! time the terms of Eq V.47, `g_i = -(H+ - H-)` and
 //! `M_i = -Lambda^T (f+ - f-)` (H including L), and for every initial-state
 //! parameter `g = lambda(0)^T dx0/dp`, `M = Lambda(0)^T dx0/dp`. Then, to
-//! first order, dJ = sum_k G_J[k] . du_k + g . dpi and
-//! dPsi = sum_k G_Psi[k] du_k + M dpi.
+//! first order, `dJ = sum_k G_J[k] . du_k + g . dpi` and
+//! `dPsi = sum_k G_Psi[k] du_k + M dpi`.
 
 use crate::control::ControlHistory;
 use crate::error::IntegrationError;
@@ -384,6 +384,8 @@ pub struct Sweep {
     pub m_mat: Vec<f64>,
     /// Boundary index of each node (nodes beyond tau map to the last boundary).
     pub node_boundary: Vec<usize>,
+    /// Boundaries at which a state-triggered switching condition fired.
+    pub events: Vec<usize>,
     /// Right-hand-side evaluations since creation.
     pub fevals: usize,
     /// Jacobian evaluations since creation.
@@ -444,6 +446,7 @@ impl Sweep {
             g: vec![0.0; ns + np],
             m_mat: vec![0.0; q * (ns + np)],
             node_boundary: Vec::new(),
+            events: Vec::new(),
             fevals: 0,
             jevals: 0,
             sc: EvalScratch {
@@ -512,6 +515,44 @@ impl Sweep {
         self.jevals + self.sc.jevals
     }
 
+    /// Costate jump across a state-triggered switch at boundary `b`
+    /// (see [`Problem::switch_condition`]); overwrites z(b) with z(b-).
+    fn event_jump<P: Problem + ?Sized>(
+        &mut self,
+        p: &P,
+        b: usize,
+        sx: &mut [f64],
+    ) -> Result<(), IntegrationError> {
+        let (n, q, n1, nz) = (self.n, self.q, self.n1, self.nz);
+        let t = self.time(b);
+        let ph = self.steps[b - 1].phase;
+        let x = &self.ys[b * n1..b * n1 + n];
+        sx.fill(0.0);
+        let st = p.switch_condition_gradient(t, x, ph, sx);
+        let fm = &self.fb[(b - 1) * n1..b * n1];
+        let fp = &self.fa[b * n1..(b + 1) * n1];
+        let sdot: f64 = (0..n).map(|i| sx[i] * fm[i]).sum::<f64>() + st;
+        if sdot.is_nan() || sdot.abs() <= 1e-300 {
+            return Err(IntegrationError::GrazingCutoff { t, omega_dot: sdot });
+        }
+        let z = &mut self.z[b * nz..(b + 1) * nz];
+        let dh: f64 = (fp[n] - fm[n]) + (0..n).map(|i| z[i] * (fp[i] - fm[i])).sum::<f64>();
+        let dl: Vec<f64> = (0..q)
+            .map(|c| {
+                (0..n)
+                    .map(|i| z[n + i * q + c] * (fp[i] - fm[i]))
+                    .sum::<f64>()
+            })
+            .collect();
+        for i in 0..n {
+            z[i] += sx[i] * dh / sdot;
+            for c in 0..q {
+                z[n + i * q + c] += sx[i] * dl[c] / sdot;
+            }
+        }
+        Ok(())
+    }
+
     /// Forward sweep: integrate until the cutoff. Node values beyond the
     /// cutoff segment are dropped from `ctrl` (nodes are appended, holding the
     /// last value, when the trajectory runs past the last node).
@@ -532,6 +573,8 @@ impl Sweep {
         self.ys.clear();
         self.fa.clear();
         self.fb.clear();
+        self.events.clear();
+        let state_switching = self.ns == 0;
         p.initial_state(params, &mut self.y[..n]);
         self.y[n] = 0.0;
         if self.y.iter().any(|v| !v.is_finite()) {
@@ -564,6 +607,7 @@ impl Sweep {
                 rhs(p, ctrl_r, gains, sc, seg, phase, tt, yy, out)
             };
             let mut finished = false;
+            let mut switched = false;
             match method {
                 Method::Rk4 { max_step } | Method::Rk4Discrete { max_step } => {
                     let nsub = if max_step.is_finite() && max_step > 0.0 {
@@ -610,6 +654,30 @@ impl Sweep {
                             tend = a + h;
                             rk4_step(&mut f, a, h, &self.y, &self.k1, &mut self.y1, &mut self.rk);
                             finished = true;
+                        } else if state_switching
+                            && let Some(sb) = p.switch_condition(bb, &self.y1[..n], phase)
+                            && sb >= 0.0
+                        {
+                            let sa = p
+                                .switch_condition(a, &self.y[..n], phase)
+                                .unwrap_or(-1.0)
+                                .min(-0.0);
+                            let (y, k1, rk, tmp) = (&self.y, &self.k1, &mut self.rk, &mut self.tmp);
+                            let hs = illinois(
+                                |hh| {
+                                    rk4_step(&mut f, a, hh, y, k1, tmp, rk);
+                                    p.switch_condition(a + hh, &tmp[..n], phase).unwrap_or(-1.0)
+                                },
+                                0.0,
+                                sa,
+                                h,
+                                sb,
+                                1e-15 * (1.0 + a.abs()),
+                            );
+                            h = hs;
+                            tend = a + h;
+                            rk4_step(&mut f, a, h, &self.y, &self.k1, &mut self.y1, &mut self.rk);
+                            switched = true;
                         }
                         f(tend, &self.y1, &mut self.fbuf);
                         self.steps.push(StepRec {
@@ -626,6 +694,11 @@ impl Sweep {
                         }
                         std::mem::swap(&mut self.y, &mut self.y1);
                         std::mem::swap(&mut self.k1, &mut self.fbuf);
+                        if switched {
+                            t = tend;
+                            om_prev = p.cutoff(t, &self.y[..n]);
+                            break;
+                        }
                         t = bb;
                         om_prev = om;
                     }
@@ -696,6 +769,32 @@ impl Sweep {
                             hs *= th;
                             finished = true;
                             f(t + hs, &self.y1, &mut self.fbuf);
+                        } else if state_switching
+                            && let Some(sb) = p.switch_condition(tend, &self.y1[..n], phase)
+                            && sb >= 0.0
+                        {
+                            let sa = p
+                                .switch_condition(t, &self.y[..n], phase)
+                                .unwrap_or(-1.0)
+                                .min(-0.0);
+                            let (dp, xm) = (&self.dp, &mut self.xm);
+                            let t0 = t;
+                            let th = illinois(
+                                |th| {
+                                    dp45_dense(dp, th, xm);
+                                    p.switch_condition(t0 + th * hs, &xm[..n], phase)
+                                        .unwrap_or(-1.0)
+                                },
+                                0.0,
+                                sa,
+                                1.0,
+                                sb,
+                                1e-15,
+                            );
+                            dp45_dense(&self.dp, th, &mut self.y1);
+                            hs *= th;
+                            switched = true;
+                            f(t + hs, &self.y1, &mut self.fbuf);
                         } else {
                             self.fbuf.copy_from_slice(self.dp.k7());
                         }
@@ -713,6 +812,11 @@ impl Sweep {
                         }
                         std::mem::swap(&mut self.y, &mut self.y1);
                         std::mem::swap(&mut self.k1, &mut self.fbuf);
+                        if switched {
+                            t += hs;
+                            om_prev = p.cutoff(t, &self.y[..n]);
+                            break;
+                        }
                         om_prev = om;
                         if !last {
                             h_dp = h * fac;
@@ -724,6 +828,23 @@ impl Sweep {
             }
             if finished {
                 break;
+            }
+            if switched {
+                // a state-triggered switch ends the phase inside the interval:
+                // continue from the event in the next phase
+                self.events.push(self.steps.len());
+                phase += 1;
+                have_k1 = false;
+                if t > t_max {
+                    return Err(IntegrationError::NoCutoff { t_max });
+                }
+                if self.steps.len() > max_steps {
+                    return Err(IntegrationError::TooManySteps {
+                        t,
+                        steps: self.steps.len(),
+                    });
+                }
+                continue;
             }
             t = b;
             if b >= t_seg_end {
@@ -834,7 +955,11 @@ impl Sweep {
         let mut dza = vec![0.0; nz];
         let mut dzb = vec![0.0; nz];
         let mut zm = vec![0.0; nz];
+        let mut sx = vec![0.0; n];
         for j in (0..s_count).rev() {
+            if self.events.contains(&(j + 1)) {
+                self.event_jump(p, j + 1, &mut sx)?;
+            }
             let st = self.steps[j];
             let (a, h) = (st.t0, st.h);
             let b = a + h;
@@ -1102,7 +1227,7 @@ impl Sweep {
             } else {
                 self.steps[bidx].phase
             };
-            if after <= before {
+            if after <= before || self.ns == 0 {
                 continue;
             }
             let t = self.time(bidx);

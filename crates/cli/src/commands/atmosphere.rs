@@ -5,7 +5,7 @@ use crate::CliError;
 use crate::output::fmt_f64;
 use clap::{Args, ValueEnum};
 use hsv_dynamics::atmosphere::{Atmosphere, AtmosphereKind};
-use hsv_dynamics::units::{KG_M3_PER_SLUG_FT3, M_PER_FT, PA_PER_PSF, R_PER_K, UnitSystem};
+use hsv_dynamics::units::UnitSystem;
 use std::io::Write;
 
 /// Atmosphere model (command-line spelling of [`AtmosphereKind`]).
@@ -76,28 +76,8 @@ pub fn run(args: AtmosphereArgs, out: &mut dyn Write) -> Result<(), CliError> {
             )));
         }
         let s = atm.eval(units.length_to_ft(h));
-        let row = match units {
-            UnitSystem::Si => [
-                h,
-                s.temperature_r / R_PER_K,
-                s.pressure_psf * PA_PER_PSF,
-                s.density_slug_ft3 * KG_M3_PER_SLUG_FT3,
-                s.speed_of_sound_ft_s * M_PER_FT,
-                s.drho_dh * KG_M3_PER_SLUG_FT3 / M_PER_FT,
-                s.d2rho_dh2 * KG_M3_PER_SLUG_FT3 / (M_PER_FT * M_PER_FT),
-                s.da_dh,
-            ],
-            UnitSystem::Us => [
-                h,
-                s.temperature_r,
-                s.pressure_psf,
-                s.density_slug_ft3,
-                s.speed_of_sound_ft_s,
-                s.drho_dh,
-                s.d2rho_dh2,
-                s.da_dh,
-            ],
-        };
+        let q = s.in_units(units);
+        let row = [h, q[0], q[1], q[2], q[3], q[4], q[5], q[6]];
         let cells: Vec<String> = row.iter().map(|&v| fmt_f64(v)).collect();
         writeln!(out, "{},{}", cells.join(","), s.out_of_range).map_err(io)?;
     }

@@ -4,5 +4,5 @@
 
 pub mod atmosphere;
 pub mod model;
-pub mod table;
 pub mod solve;
+pub mod table;

@@ -93,20 +93,26 @@ pub fn run(cmd: ModelCommand, out: &mut dyn Write) -> Result<(), CliError> {
                 let j = serde_json::json!({ "vehicle": a.vehicle.display().to_string(), "model7": r7, "model9": r9 });
                 writeln!(out, "{j}").map_err(io)?;
             } else {
-                let p = |out: &mut dyn Write, name: &str, r: &CheckReport| -> std::io::Result<()> {
+                // The 9-state model has no trim and no dQ/dt check: print only what was checked.
+                let p = |out: &mut dyn Write,
+                         name: &str,
+                         r: &CheckReport,
+                         trimmed: bool|
+                 -> std::io::Result<()> {
                     writeln!(
                         out,
                         "{name}: {} samples ({} without trim in the limits, {} fd-skipped, {} above 1e-6 vs finite differences)",
                         r.samples, r.no_trim, r.fd_skipped, r.fd_above_1e6
                     )?;
-                    for (what, w) in [
+                    let rows = [
                         ("jacobian vs num-dual", r.jac_vs_dual),
                         ("jacobian vs central differences", r.jac_vs_fd),
                         ("trim derivative vs num-dual", r.trim_vs_dual),
                         ("trim derivative vs central differences", r.trim_vs_fd),
                         ("dQ/dt gradient vs num-dual", r.qdot_vs_dual),
                         ("dQ/dt gradient vs central differences", r.qdot_vs_fd),
-                    ] {
+                    ];
+                    for (what, w) in rows.iter().take(if trimmed { 6 } else { 2 }) {
                         writeln!(
                             out,
                             "  {what:40} worst {:.3e} (sample {}, row {}, col {})",
@@ -115,8 +121,8 @@ pub fn run(cmd: ModelCommand, out: &mut dyn Write) -> Result<(), CliError> {
                     }
                     Ok(())
                 };
-                p(out, "7-state", &r7).map_err(io)?;
-                p(out, "9-state", &r9).map_err(io)?;
+                p(out, "7-state", &r7, true).map_err(io)?;
+                p(out, "9-state", &r9, false).map_err(io)?;
             }
         }
         ModelCommand::Eval(a) => {

@@ -59,6 +59,36 @@ pub struct AtmosphereState {
     pub out_of_range: bool,
 }
 
+impl AtmosphereState {
+    /// The seven quantities (temperature, pressure, density, speed of sound, d rho/dh,
+    /// d2 rho/dh2, da/dh) in the requested unit system: US customary as stored (deg R, psf,
+    /// slug/ft^3, ft/s, slug/ft^4, slug/ft^5, 1/s) or SI (K, Pa, kg/m^3, m/s, kg/m^4, kg/m^5,
+    /// 1/s). The one place where atmosphere outputs are converted (CLI and Python use it).
+    pub fn in_units(&self, units: crate::units::UnitSystem) -> [f64; 7] {
+        use crate::units::{KG_M3_PER_SLUG_FT3, M_PER_FT, PA_PER_PSF, R_PER_K, UnitSystem};
+        match units {
+            UnitSystem::Us => [
+                self.temperature_r,
+                self.pressure_psf,
+                self.density_slug_ft3,
+                self.speed_of_sound_ft_s,
+                self.drho_dh,
+                self.d2rho_dh2,
+                self.da_dh,
+            ],
+            UnitSystem::Si => [
+                self.temperature_r / R_PER_K,
+                self.pressure_psf * PA_PER_PSF,
+                self.density_slug_ft3 * KG_M3_PER_SLUG_FT3,
+                self.speed_of_sound_ft_s * M_PER_FT,
+                self.drho_dh * KG_M3_PER_SLUG_FT3 / M_PER_FT,
+                self.d2rho_dh2 * KG_M3_PER_SLUG_FT3 / (M_PER_FT * M_PER_FT),
+                self.da_dh,
+            ],
+        }
+    }
+}
+
 /// Which atmosphere model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum AtmosphereKind {

@@ -1,6 +1,16 @@
-//! The finite-difference Jacobian checker of hsv (one implementation, reused by the CLI's
-//! `hsv model check` and by other crates): Richardson-extrapolated central differences
-//! (error O(h^4)) with a kink-robust one-sided fallback, and a column-norm-scaled comparison.
+//! The finite-difference checker of hsv (one implementation for the whole workspace, reused by
+//! `hsv-tables`' tests, `hsv-dynamics`' Jacobian checks and `hsv model check`, and `hsv-tpbvp` /
+//! `hsv-problems`' adjoint and Jacobian tests).
+//!
+//! * [`central_jacobian`]: plain central differences with a relative step, for smooth functions.
+//! * [`jacobian`] / [`jacobian_in_domain`]: Richardson-extrapolated central differences (error
+//!   O(h^4)) with a kink-robust one-sided fallback, for functions built on C1 tables.
+//! * [`column_scaled_error`] and [`max_rel_error`]: the comparisons the tests report.
+//!
+//! ```
+//! let j = hsv_fdcheck::central_jacobian(|x, y| y[0] = x[0] * x[0] + 3.0 * x[1], &[2.0, 1.0], 1, 1e-6);
+//! assert!(hsv_fdcheck::max_rel_error(&j, &[4.0, 3.0], 1e-12) < 1e-8);
+//! ```
 
 /// Jacobian of `f: R^n -> R^m` at `x` with per-variable steps `h` (row-major `m x n` in `jac`),
 /// robust to kinks in the second derivative (C1 tables: cubic Hermite interpolation has a
@@ -140,8 +150,52 @@ pub fn column_scaled_error(
     worst
 }
 
+/// Central-difference Jacobian of `f: R^n -> R^k` at `x` with relative step `rel` (absolute step
+/// `rel * max(|x_j|, 1)`); returns the `k x n` matrix row-major. For smooth functions; use
+/// [`jacobian`] where `f` is built on C1 tables.
+pub fn central_jacobian<F: FnMut(&[f64], &mut [f64])>(
+    mut f: F,
+    x: &[f64],
+    k: usize,
+    rel: f64,
+) -> Vec<f64> {
+    let n = x.len();
+    let mut jac = vec![0.0; k * n];
+    let mut xp = x.to_vec();
+    let mut fp = vec![0.0; k];
+    let mut fm = vec![0.0; k];
+    for j in 0..n {
+        let h = rel * x[j].abs().max(1.0);
+        xp[j] = x[j] + h;
+        f(&xp, &mut fp);
+        xp[j] = x[j] - h;
+        f(&xp, &mut fm);
+        xp[j] = x[j];
+        for i in 0..k {
+            jac[i * n + j] = (fp[i] - fm[i]) / (2.0 * h);
+        }
+    }
+    jac
+}
+
+/// Largest entrywise relative mismatch `|a - b| / max(|a|, |b|, floor)`.
+pub fn max_rel_error(a: &[f64], b: &[f64], floor: f64) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs() / x.abs().max(y.abs()).max(floor))
+        .fold(0.0, f64::max)
+}
+
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn central_differences_of_a_quadratic() {
+        let j =
+            super::central_jacobian(|x, o| o[0] = x[0] * x[0] + 3.0 * x[1], &[2.0, 1.0], 1, 1e-6);
+        assert!(super::max_rel_error(&j, &[4.0, 3.0], 1e-12) < 1e-8);
+        assert!(super::max_rel_error(&j, &[4.0, 3.0 * (1.0 + 1e-5)], 1e-12) > 5e-6);
+    }
+
     #[test]
     fn checker_is_exact_on_a_cubic_and_detects_errors() {
         let mut f = |x: &[f64], y: &mut [f64]| {
