@@ -7,7 +7,10 @@
 //! re-implements anything that lives here.
 
 pub mod commands;
+pub mod config;
 pub mod error;
+pub mod histories;
+pub mod legs;
 pub mod output;
 
 pub use error::CliError;

@@ -26,6 +26,8 @@ enum Command {
     Model(hsv_cli::commands::model::ModelCommand),
     /// Solve an optimal control problem with the steepest-descent TPBVP solver.
     Solve(hsv_cli::commands::solve::SolveArgs),
+    /// Draw a history file (hsv solve -o OUT.mcap) as PNG figures against time and Mach.
+    Plot(hsv_cli::commands::plot::PlotArgs),
 }
 
 fn main() -> ExitCode {
@@ -34,6 +36,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Table(cmd) => hsv_cli::commands::table::run(cmd, &mut out),
         Command::Solve(args) => hsv_cli::commands::solve::run(args, &mut out),
+        Command::Plot(args) => hsv_cli::commands::plot::run(args, &mut out),
         Command::Atmosphere(args) => hsv_cli::commands::atmosphere::run(args, &mut out),
         Command::Model(cmd) => hsv_cli::commands::model::run(cmd, &mut out),
     };

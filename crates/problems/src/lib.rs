@@ -24,6 +24,7 @@ pub mod brachistochrone;
 pub mod double_integrator;
 pub mod min_time_climb;
 pub mod orbit_raising;
+pub mod shuttle_reentry;
 pub mod zermelo;
 
 pub use brachistochrone::Brachistochrone;

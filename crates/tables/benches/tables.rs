@@ -1,5 +1,7 @@
 //! Criterion benches: {1-D, 2-D, 3-D, 4-D} x {value, value+gradient} x
-//! {uniform, non-uniform} x {hsv, interpn}, plus a batch of 1e5 points.
+//! {uniform, non-uniform} x {hsv, interpn}, plus a batch of 1e5 points, plus
+//! `multi/*`: 3 variables on one 2-D / 3-D grid, value+gradient, one
+//! `MultiTable` call versus 3 `Table` calls per point (every scheme).
 //! Each benchmark evaluates `POINTS` points per iteration (throughput in
 //! elements, so criterion reports time per point). Grid, values and points
 //! are the ones `compare_scipy.py` rebuilds (same formulas):
@@ -12,7 +14,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use hsv_tables::{Axis, BatchOut, Scheme, Table, TableOptions};
+use hsv_tables::{Axis, BatchOut, MultiTable, Scheme, Table, TableOptions};
 use interpn::{MulticubicRectilinear, MulticubicRegular};
 use std::hint::black_box;
 use std::time::Duration;
@@ -233,6 +235,74 @@ fn bench_batch(c: &mut Criterion) {
     group.finish();
 }
 
+/// 3 variables (f, f^2 / 4, f - x_0) on one uniform N-D grid: a
+/// `MultiTable::eval_grad` per point versus one `Table::eval_grad` per
+/// variable per point.
+fn bench_multi<const N: usize>(c: &mut Criterion) {
+    let n = size(N);
+    let grids: Vec<Vec<f64>> = (0..N).map(|_| grid_points(n, true)).collect();
+    let f0 = values(&grids);
+    let f1: Vec<f64> = f0.iter().map(|v| v * v / 4.0).collect();
+    let f2: Vec<f64> = f0
+        .iter()
+        .enumerate()
+        .map(|(i, v)| v - (i % n) as f64 / n as f64)
+        .collect();
+    let axes: Vec<Axis> = grids
+        .iter()
+        .enumerate()
+        .map(|(k, g)| Axis::new(&format!("x{k}"), g.clone()).unwrap())
+        .collect();
+    let pts = points(N, POINTS);
+    let rows: Vec<[f64; N]> = (0..POINTS)
+        .map(|j| std::array::from_fn(|k| pts[k][j]))
+        .collect();
+    let mut group = c.benchmark_group(format!("multi/{N}d_3vars_value_grad"));
+    group.throughput(Throughput::Elements(POINTS as u64));
+    for (sname, scheme) in [
+        ("tensor", Scheme::TensorHermite),
+        ("draper", Scheme::Draper),
+        ("linear", Scheme::Linear),
+    ] {
+        let opts = TableOptions::scheme(scheme);
+        let vars: Vec<(String, Vec<f64>)> = [&f0, &f1, &f2]
+            .iter()
+            .enumerate()
+            .map(|(v, vals)| (format!("v{v}"), (*vals).clone()))
+            .collect();
+        let singles: Vec<Table> = vars
+            .iter()
+            .map(|(nm, vals)| Table::new(nm, axes.clone(), vals.clone(), opts).unwrap())
+            .collect();
+        let multi = MultiTable::new("m", axes.clone(), vars, opts).unwrap();
+        group.bench_function(BenchmarkId::new("multi", sname), |b| {
+            let mut v = [0.0; 3];
+            let mut g = [0.0; 18];
+            b.iter(|| {
+                let mut acc = 0.0;
+                for x in &rows {
+                    multi.eval_grad(black_box(x), &mut v, &mut g).unwrap();
+                    acc += v[0] + v[1] + v[2] + g[0] + g[N] + g[2 * N];
+                }
+                acc
+            })
+        });
+        group.bench_function(BenchmarkId::new("separate", sname), |b| {
+            let mut g = [[0.0; N]; 3];
+            b.iter(|| {
+                let mut acc = 0.0;
+                for x in &rows {
+                    for (t, gv) in singles.iter().zip(g.iter_mut()) {
+                        acc += t.eval_grad(black_box(x), gv).unwrap().value + gv[0];
+                    }
+                }
+                acc
+            })
+        });
+    }
+    group.finish();
+}
+
 fn config() -> Criterion {
     Criterion::default()
         .warm_up_time(Duration::from_millis(500))
@@ -246,6 +316,8 @@ fn benches(c: &mut Criterion) {
     bench_dim::<3>(c);
     bench_dim::<4>(c);
     bench_batch(c);
+    bench_multi::<2>(c);
+    bench_multi::<3>(c);
 }
 
 criterion_group! {

@@ -1,6 +1,7 @@
 //! One grid axis: a name and strictly increasing breakpoints, with an O(1)
-//! cell lookup when the spacing is uniform and a bisection (optionally
-//! hinted) otherwise.
+//! cell lookup when the spacing is uniform and, otherwise, an O(1) start
+//! from 4(n-1) equal-width buckets followed by a short forward scan
+//! (optionally hinted).
 
 use crate::error::{BuildFault, TableError};
 
@@ -149,8 +150,9 @@ impl Axis {
 
     /// Index `i` of the cell `[p[i], p[i+1]]` holding `x`, in `0..len-1`.
     /// `x` below the axis gives 0, above gives the last cell; a node `p[i]`
-    /// (except the last) belongs to cell `i`. O(1) on uniform axes, bisection
-    /// otherwise.
+    /// (except the last) belongs to cell `i`. O(1) on uniform axes; on
+    /// non-uniform ones a bucket lookup and a scan over the nodes inside the
+    /// bucket (tested equal to bisection).
     #[inline(always)]
     pub fn cell(&self, x: f64) -> usize {
         let p = &self.points[..];

@@ -288,4 +288,26 @@ pub enum BuildFault {
         /// The name.
         name: String,
     },
+    /// A [`crate::MultiTable`] was asked for with no variable.
+    #[error("no dependent variable given; a multi-variable table needs at least 1")]
+    NoVariables,
+    /// Two variables of a [`crate::MultiTable`] have the same name.
+    #[error("variable name `{name}` is used twice")]
+    DuplicateVariable {
+        /// The name.
+        name: String,
+    },
+    /// A table given to [`crate::MultiTable::from_tables`] is not on the
+    /// first table's grid (axis names and points) or not built with its options.
+    #[error(
+        "table `{var}` differs from `{first}` in its {what}; a multi-variable table needs one grid and one set of options"
+    )]
+    NotShared {
+        /// The first table's name.
+        first: String,
+        /// The differing table's name.
+        var: String,
+        /// `axes` or `options`.
+        what: &'static str,
+    },
 }

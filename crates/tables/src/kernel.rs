@@ -423,6 +423,74 @@ const TENSOR: u8 = 0;
 const DRAPER: u8 = 1;
 const LINEAR: u8 = 2;
 
+/// Cell search and 1-D weights of every axis, for const dimension count
+/// and scheme: the part of an evaluation that depends on the grid and the
+/// options only, shared by every variable of a [`crate::MultiTable`].
+/// Fills the weight arrays (separate small arrays, not one struct: the ones
+/// a scheme never reads are dropped by the optimiser, the others stay in
+/// registers); returns the index into `inner.data` of the cell's
+/// lower-corner record and the out-of-range mask.
+#[inline(always)]
+#[allow(clippy::type_complexity)]
+fn cell_weights<T: Real, const N: usize, const GRAD: bool, const S: u8, const HINT: bool>(
+    inner: &Inner,
+    x: &[T],
+    hints: &mut [usize; MAX_DIMS],
+    (wh, wdh, wl, wdl): (
+        &mut [[T; 4]; N],
+        &mut [[T; 4]; N],
+        &mut [[T; 2]; N],
+        &mut [[T; 2]; N],
+    ),
+) -> Result<(usize, AxisMask), TableError> {
+    let mut base = 0usize;
+    let mut mask = 0u8;
+    for k in 0..N {
+        let hint = if HINT { Some(hints[k]) } else { None };
+        let (i, wk, out) = axis_weights::<T, S>(inner, k, x[k], hint)?;
+        if HINT {
+            hints[k] = i;
+        }
+        base += i * inner.node_stride[k];
+        mask |= u8::from(out) << k;
+        wh[k] = wk.h;
+        if GRAD {
+            wdh[k] = wk.dh;
+        }
+        if S != TENSOR {
+            wl[k] = wk.l;
+            if GRAD {
+                wdl[k] = wk.dl;
+            }
+        }
+    }
+    Ok((base * inner.rec + inner.start, AxisMask(mask)))
+}
+
+/// One scheme kernel on the record block starting at `base`.
+#[inline(always)]
+fn apply<
+    T: Real,
+    const N: usize,
+    const C: usize,
+    const H: usize,
+    const Q: usize,
+    const Q4: usize,
+    const GRAD: bool,
+    const S: u8,
+>(
+    inner: &Inner,
+    base: usize,
+    w: &AllWeights<'_, T, N>,
+    grad: &mut [T],
+) -> T {
+    match S {
+        TENSOR => tensor::<T, N, C, Q, Q4, GRAD>(inner, base, w, grad),
+        DRAPER => draper::<T, N, C, H, GRAD>(inner, base, w, grad),
+        _ => linear::<T, N, C, H, GRAD>(inner, base, w, grad),
+    }
+}
+
 /// One evaluation with const dimension count and scheme. Not inlined into
 /// the dispatcher, so each (dimension, scheme) pair gets a stack frame sized
 /// for itself only (the 6-D tensor scratch is ~56 kB).
@@ -443,48 +511,98 @@ fn eval_n<
     grad: &mut [T],
     hints: &mut [usize; MAX_DIMS],
 ) -> Result<(T, AxisMask), TableError> {
-    let mut base = 0usize;
-    let mut mask = 0u8;
     let z = T::zero();
-    // Separate small arrays (not one struct): the ones a scheme never
-    // reads are dropped by the optimiser, the others stay in registers.
-    let mut wh = [[z; 4]; N];
-    let mut wdh = [[z; 4]; N];
-    let mut wl = [[z; 2]; N];
-    let mut wdl = [[z; 2]; N];
-    for k in 0..N {
-        let hint = if HINT { Some(hints[k]) } else { None };
-        let (i, wk, out) = axis_weights::<T, S>(inner, k, x[k], hint)?;
-        if HINT {
-            hints[k] = i;
-        }
-        base += i * inner.node_stride[k];
-        mask |= u8::from(out) << k;
-        wh[k] = wk.h;
-        if GRAD {
-            wdh[k] = wk.dh;
-        }
-        if S != TENSOR {
-            wl[k] = wk.l;
-            if GRAD {
-                wdl[k] = wk.dl;
-            }
-        }
-    }
+    let (mut wh, mut wdh, mut wl, mut wdl) = ([[z; 4]; N], [[z; 4]; N], [[z; 2]; N], [[z; 2]; N]);
+    let ws = (&mut wh, &mut wdh, &mut wl, &mut wdl);
+    let (base, mask) = cell_weights::<T, N, GRAD, S, HINT>(inner, x, hints, ws)?;
     let w = AllWeights {
         h: &wh,
         dh: &wdh,
         l: &wl,
         dl: &wdl,
     };
-    let mask = AxisMask(mask);
-    let base = base * inner.rec + inner.start;
-    let v = match S {
-        TENSOR => tensor::<T, N, C, Q, Q4, GRAD>(inner, base, &w, grad),
-        DRAPER => draper::<T, N, C, H, GRAD>(inner, base, &w, grad),
-        _ => linear::<T, N, C, H, GRAD>(inner, base, &w, grad),
-    };
+    let v = apply::<T, N, C, H, Q, Q4, GRAD, S>(inner, base, &w, grad);
     Ok((v, mask))
+}
+
+/// Several variables interleaved node by node (`inner.rec` = `nvars` x the
+/// per-variable record `vrec`; variable `v` of a node at offset `v * vrec`):
+/// one cell search and one set of weights, then the scheme kernel on each
+/// variable's records. Each variable goes through exactly the operations of
+/// [`eval_n`] on its own table, so the results are bit-identical.
+/// `values[v]`, `grads[v * N + k]`.
+#[inline(never)]
+fn multi_n<
+    T: Real,
+    const N: usize,
+    const C: usize,
+    const H: usize,
+    const Q: usize,
+    const Q4: usize,
+    const GRAD: bool,
+    const S: u8,
+>(
+    inner: &Inner,
+    vrec: usize,
+    x: &[T],
+    values: &mut [T],
+    grads: &mut [T],
+) -> Result<AxisMask, TableError> {
+    let z = T::zero();
+    let (mut wh, mut wdh, mut wl, mut wdl) = ([[z; 4]; N], [[z; 4]; N], [[z; 2]; N], [[z; 2]; N]);
+    let ws = (&mut wh, &mut wdh, &mut wl, &mut wdl);
+    let (base, mask) = cell_weights::<T, N, GRAD, S, false>(inner, x, &mut [0; MAX_DIMS], ws)?;
+    let w = AllWeights {
+        h: &wh,
+        dh: &wdh,
+        l: &wl,
+        dl: &wdl,
+    };
+    for (v, out) in values.iter_mut().enumerate() {
+        let g: &mut [T] = if GRAD {
+            &mut grads[v * N..(v + 1) * N]
+        } else {
+            &mut []
+        };
+        *out = apply::<T, N, C, H, Q, Q4, GRAD, S>(inner, base + v * vrec, &w, g);
+    }
+    Ok(mask)
+}
+
+#[inline(always)]
+fn multi_s<T: Real, const GRAD: bool, const S: u8>(
+    inner: &Inner,
+    vrec: usize,
+    x: &[T],
+    values: &mut [T],
+    grads: &mut [T],
+) -> Result<AxisMask, TableError> {
+    match inner.axes.len() {
+        1 => multi_n::<T, 1, 2, 1, 1, 1, GRAD, S>(inner, vrec, x, values, grads),
+        2 => multi_n::<T, 2, 4, 2, 4, 1, GRAD, S>(inner, vrec, x, values, grads),
+        3 => multi_n::<T, 3, 8, 4, 16, 4, GRAD, S>(inner, vrec, x, values, grads),
+        4 => multi_n::<T, 4, 16, 8, 64, 16, GRAD, S>(inner, vrec, x, values, grads),
+        5 => multi_n::<T, 5, 32, 16, 256, 64, GRAD, S>(inner, vrec, x, values, grads),
+        _ => multi_n::<T, 6, 64, 32, 1024, 256, GRAD, S>(inner, vrec, x, values, grads),
+    }
+}
+
+/// Dispatch a multi-variable evaluation on scheme and dimension count.
+/// `values.len()` is the variable count; `x.len() == ndim` and, when
+/// `GRAD`, `grads.len() >= values.len() * ndim` are checked by the caller.
+#[inline]
+pub(crate) fn eval_multi<T: Real, const GRAD: bool>(
+    inner: &Inner,
+    vrec: usize,
+    x: &[T],
+    values: &mut [T],
+    grads: &mut [T],
+) -> Result<AxisMask, TableError> {
+    match inner.opts.scheme {
+        Scheme::TensorHermite => multi_s::<T, GRAD, TENSOR>(inner, vrec, x, values, grads),
+        Scheme::Draper => multi_s::<T, GRAD, DRAPER>(inner, vrec, x, values, grads),
+        Scheme::Linear => multi_s::<T, GRAD, LINEAR>(inner, vrec, x, values, grads),
+    }
 }
 
 #[inline(always)]

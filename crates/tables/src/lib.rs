@@ -14,8 +14,8 @@
 //!
 //! Node slopes ([`Slopes`]) are precomputed once, either by the seed's
 //! secant rule or monotone (Fritsch-Carlson), and stored contiguously next
-//! to the values. Uniform axes get an O(1) cell lookup; non-uniform ones a
-//! bisection (hinted in batches). Points outside an axis are clamped,
+//! to the values. Uniform axes get an O(1) cell lookup; non-uniform ones an
+//! O(1) bucket lookup plus a short scan (hinted in batches). Points outside an axis are clamped,
 //! extrapolated along the boundary tangent, or rejected, per axis
 //! ([`Extrapolate`]); every evaluation reports which axes were out of range.
 //! A single evaluation allocates nothing; [`Table`] is `Send + Sync` and
@@ -55,6 +55,7 @@ mod axis;
 mod csv;
 mod error;
 mod kernel;
+mod multi;
 mod options;
 mod set;
 pub mod slopes;
@@ -65,6 +66,7 @@ pub use analysis::{CurvatureJump, FaceJump, curvature_jumps, face_derivative_jum
 pub use axis::Axis;
 pub use error::{BuildFault, ParseFault, TableError};
 pub use kernel::Real;
+pub use multi::MultiTable;
 pub use options::{Extrapolate, Scheme, Slopes, TableOptions};
 pub use set::TableSet;
 pub use table::{AxisMask, BatchOut, Eval, PARALLEL_THRESHOLD, Table};

@@ -3,6 +3,7 @@
 
 use crate::axis::Axis;
 use crate::error::{ParseFault, TableError};
+use crate::multi::MultiTable;
 use crate::options::TableOptions;
 use crate::table::Table;
 use std::path::Path;
@@ -97,6 +98,16 @@ impl TableSet {
     /// The comment lines of the file, without the leading `#`.
     pub fn comments(&self) -> &[String] {
         &self.comments
+    }
+
+    /// Build the [`MultiTable`] of variables `vars` (in that order) with
+    /// `opts`, named `vars` joined by `+` (e.g. `cl+cd+cm`).
+    pub fn multi(&self, vars: &[&str], opts: TableOptions) -> Result<MultiTable, TableError> {
+        let mut tables = Vec::with_capacity(vars.len());
+        for v in vars {
+            tables.push(self.table(v, opts)?);
+        }
+        MultiTable::from_tables(&vars.join("+"), &tables)
     }
 
     /// Build the [`Table`] of variable `var` with `opts`.

@@ -242,6 +242,11 @@ impl Table {
         })
     }
 
+    /// The shared table data (for [`crate::MultiTable`]).
+    pub(crate) fn inner(&self) -> &Inner {
+        &self.inner
+    }
+
     /// Number of axes N.
     pub fn ndim(&self) -> usize {
         self.inner.axes.len()

@@ -70,6 +70,14 @@ fn check(seed: u64, nd: usize, scheme: Scheme, slopes: Slopes, extrap: Extrapola
     let (dv, df) = dual_gradient(&t, &x);
     // gradient scale: |f| <= 1, spacing >= 0.3, so |grad| is O(10)
     let scale = 1.0;
+    // central finite differences (the workspace's one checker), step ~1e-6 well inside the
+    // cell (margin 0.02 >> h)
+    let fd = hsv_fdcheck::central_jacobian(
+        |xs: &[f64], y: &mut [f64]| y[0] = t.eval(xs).unwrap().value,
+        &x,
+        1,
+        1e-6,
+    );
     for k in 0..nd {
         assert!(
             rel_err(g[k], dv[k], scale) < 1e-12,
@@ -78,17 +86,11 @@ fn check(seed: u64, nd: usize, scheme: Scheme, slopes: Slopes, extrap: Extrapola
             dv[k]
         );
         assert!(rel_err(g[k], df[k], scale) < 1e-12);
-        // central finite difference, step well inside the cell (margin 0.02 >> h)
-        let h = 1e-6;
-        let mut xp = x.clone();
-        let mut xm = x.clone();
-        xp[k] += h;
-        xm[k] -= h;
-        let fd = (t.eval(&xp).unwrap().value - t.eval(&xm).unwrap().value) / (2.0 * h);
         assert!(
-            rel_err(g[k], fd, scale) < 1e-7,
-            "{scheme:?} {slopes:?} d{k}: fused {} fd {fd}",
-            g[k]
+            rel_err(g[k], fd[k], scale) < 1e-7,
+            "{scheme:?} {slopes:?} d{k}: fused {} fd {}",
+            g[k],
+            fd[k]
         );
     }
 }

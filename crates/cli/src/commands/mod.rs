@@ -4,5 +4,6 @@
 
 pub mod atmosphere;
 pub mod model;
+pub mod plot;
 pub mod solve;
 pub mod table;

@@ -220,18 +220,27 @@ impl Vehicle {
     }
 
     fn parse_embedded() -> Vehicle {
-        Self::from_toml_str_with(
-            EMBEDDED_TOML,
-            "data/winged-cone/vehicle.toml (embedded)",
-            &|rel: &str| {
-                EMBEDDED_FILES
-                    .iter()
-                    .find(|(n, _)| *n == rel)
-                    .map(|(n, t)| (format!("data/winged-cone/{n} (embedded)"), t.to_string()))
-                    .ok_or_else(|| (rel.to_string(), "not embedded".to_string()))
-            },
-        )
-        .expect("the embedded winged-cone data are valid (tested)")
+        Self::from_embedded_tables(EMBEDDED_TOML, "data/winged-cone/vehicle.toml (embedded)")
+            .expect("the embedded winged-cone data are valid (tested)")
+    }
+
+    /// The text of the embedded `data/winged-cone/vehicle.toml` (for callers that edit its
+    /// options, e.g. the interpolation scheme, before building with
+    /// [`Vehicle::from_embedded_tables`]).
+    pub fn winged_cone_toml() -> &'static str {
+        EMBEDDED_TOML
+    }
+
+    /// Build from the text of a vehicle file whose table files are the embedded winged-cone
+    /// tables (`aero_basic.csv`, ...); `file` names the text in errors.
+    pub fn from_embedded_tables(text: &str, file: &str) -> Result<Vehicle, VehicleError> {
+        Self::from_toml_str_with(text, file, &|rel: &str| {
+            EMBEDDED_FILES
+                .iter()
+                .find(|(n, _)| *n == rel)
+                .map(|(n, t)| (format!("data/winged-cone/{n} (embedded)"), t.to_string()))
+                .ok_or_else(|| (rel.to_string(), "not embedded".to_string()))
+        })
     }
 
     /// Build from the text of a vehicle file; `read(relative_path)` returns

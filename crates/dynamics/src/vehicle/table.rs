@@ -2,7 +2,7 @@
 //! units converted (deg <-> rad by the axis-name suffix), the per-axis
 //! extrapolation policy of `vehicle.toml`, and out-of-range logging.
 
-use hsv_tables::{Extrapolate, Scheme, Slopes, Table, TableOptions, TableSet};
+use hsv_tables::{Extrapolate, MultiTable, Scheme, Slopes, Table, TableOptions, TableSet};
 
 use super::config::{Check, PolicyName, SchemeName, SlopesName, TableRef};
 use super::error::VehicleError;
@@ -11,6 +11,9 @@ use crate::units;
 
 /// Largest axis count of a vehicle table.
 pub(crate) const MAX_AXES: usize = 3;
+
+/// Largest variable count of a vehicle table (CL, CD, Cm).
+const MAX_VARS: usize = 3;
 
 /// One axis the model needs: accepted file names and, per name, the factor that
 /// turns the model's coordinate (rad for angles) into the file's coordinate.
@@ -37,7 +40,9 @@ pub(crate) const Q_PSF: AxisSpec = AxisSpec {
     accepted: &[("q_psf", 1.0)],
 };
 
-/// The variables of one vehicle table, evaluated together.
+/// The variables of one vehicle table, evaluated together: one cell search and one
+/// set of basis weights for all of them ([`MultiTable`], bit-identical to evaluating
+/// each variable's [`Table`]).
 #[derive(Debug, Clone)]
 pub struct VehicleTable {
     key: &'static str,
@@ -49,6 +54,7 @@ pub struct VehicleTable {
     hi: [f64; MAX_AXES],
     policy: [Policy; MAX_AXES],
     vars: Vec<Table>,
+    multi: MultiTable,
 }
 
 impl VehicleTable {
@@ -162,6 +168,18 @@ impl VehicleTable {
             })?;
             tables.push(t);
         }
+        assert!(
+            (1..=MAX_VARS).contains(&tables.len()),
+            "vehicle tables have 1 to {MAX_VARS} variables"
+        );
+        // Same axes and options by construction: cannot fail.
+        let multi =
+            MultiTable::from_tables(key, &tables).map_err(|source| VehicleError::Table {
+                file: check.file.to_string(),
+                field: field.clone(),
+                table_file: set.source().to_string(),
+                source: Box::new(source),
+            })?;
         Ok(VehicleTable {
             key,
             file: set.source().to_string(),
@@ -172,6 +190,7 @@ impl VehicleTable {
             hi,
             policy,
             vars: tables,
+            multi,
         })
     }
 
@@ -226,23 +245,24 @@ impl VehicleTable {
         for i in 0..n {
             xt[i] = x[i] * self.scale[i];
         }
-        let mut any_oor = false;
-        for (k, t) in self.vars.iter().enumerate() {
-            let mut g = [0.0; MAX_AXES];
-            // NaN coordinates are the only error possible here (lengths are fixed by
-            // construction, policies are never `Error`): propagate NaN to the caller.
-            match t.eval_grad(&xt[..n], &mut g[..n]) {
-                Ok(e) => {
-                    val[k] = e.value;
-                    any_oor |= e.out_of_range.any();
-                }
-                Err(_) => {
-                    val[k] = f64::NAN;
-                    g = [f64::NAN; MAX_AXES];
-                }
+        let nv = self.vars.len();
+        let mut g = [0.0; MAX_VARS * MAX_AXES];
+        // NaN coordinates are the only error possible here (lengths are fixed by
+        // construction, policies are never `Error`): propagate NaN to the caller.
+        let any_oor = match self
+            .multi
+            .eval_grad(&xt[..n], &mut val[..nv], &mut g[..nv * n])
+        {
+            Ok(mask) => mask.any(),
+            Err(_) => {
+                val[..nv].fill(f64::NAN);
+                g.fill(f64::NAN);
+                false
             }
+        };
+        for k in 0..nv {
             for i in 0..n {
-                grad[k][i] = g[i] * self.scale[i];
+                grad[k][i] = g[k * n + i] * self.scale[i];
             }
         }
         if any_oor {

@@ -1,0 +1,684 @@
+//! The ascent-leg configuration file (`hsv solve --leg N CONFIG`): TOML, every
+//! field with its unit in its name, unknown fields rejected, every value
+//! range-checked before any work starts. Errors are one line naming the file,
+//! the field (and for syntax errors the line) and the allowed range.
+//!
+//! Shipped examples: `data/cases/leg1.toml` and `data/cases/leg2.toml`.
+//!
+//! ```
+//! let text = r#"
+//! leg = 1
+//! [target]
+//! v_target_ft_s = 2000.0
+//! [guess]
+//! against = "time"
+//! breakpoints = [0.0, 100.0]
+//! alpha_deg = [4.0, 3.0]
+//! phi = [1.0, 1.0]
+//! "#;
+//! let cfg = hsv_cli::config::LegConfig::parse(text, "example.toml").unwrap();
+//! assert_eq!(cfg.leg, 1);
+//! assert!(hsv_cli::config::LegConfig::parse("leg = 1\nbogus = 2\n", "x.toml").is_err());
+//! ```
+
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+use thiserror::Error;
+
+/// Configuration errors: one line each, naming the file and the field.
+#[derive(Debug, Error)]
+pub enum ConfigError {
+    /// The file could not be read.
+    #[error("{file}: cannot read: {message}")]
+    Io {
+        /// File.
+        file: String,
+        /// OS message.
+        message: String,
+    },
+    /// TOML syntax error, unknown field, missing field or wrong type.
+    #[error("{file}:{line}: {message}")]
+    Syntax {
+        /// File.
+        file: String,
+        /// 1-based line (0 when unknown).
+        line: usize,
+        /// Parser message (single line).
+        message: String,
+    },
+    /// A value outside its allowed range (NaN included).
+    #[error("{file}: field `{field}` = {value} is outside the allowed range {range}")]
+    Range {
+        /// File.
+        file: String,
+        /// Dotted field name.
+        field: String,
+        /// Value given.
+        value: f64,
+        /// Allowed range, human readable.
+        range: String,
+    },
+    /// Any other inconsistency, naming the field.
+    #[error("{file}: field `{field}`: {message}")]
+    Invalid {
+        /// File.
+        file: String,
+        /// Dotted field name.
+        field: String,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+/// Top level of a leg configuration.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LegConfig {
+    /// Leg number: 1 (takeoff to Q = Q_D) or 2 (constant Q).
+    pub leg: u32,
+    /// Free-text description.
+    #[serde(default)]
+    pub description: Option<String>,
+    /// Vehicle, atmosphere and interpolation.
+    #[serde(default)]
+    pub vehicle: VehicleSection,
+    /// Initial state (leg 1: required unless the default V.142 is wanted;
+    /// leg 2: give it, or name `start.previous_leg_config`).
+    #[serde(default)]
+    pub initial_state: Option<InitialState>,
+    /// Where leg 2 starts (solve the previous leg on the way).
+    #[serde(default)]
+    pub start: Option<StartSection>,
+    /// Terminal targets (cutoff speed, Q_D).
+    pub target: TargetSection,
+    /// Costs and penalties.
+    #[serde(default)]
+    pub cost: CostSection,
+    /// Control model.
+    #[serde(default)]
+    pub controls: ControlsSection,
+    /// Initial-guess schedule.
+    pub guess: GuessSection,
+    /// Solver settings.
+    #[serde(default)]
+    pub solver: SolverSection,
+    /// Directory of the file (for relative paths); not part of the TOML.
+    #[serde(skip)]
+    pub dir: PathBuf,
+    /// Display name of the file; not part of the TOML.
+    #[serde(skip)]
+    pub file: String,
+}
+
+/// `[vehicle]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VehicleSection {
+    /// Path of a `vehicle.toml`, relative to this config file; default: the
+    /// embedded winged cone.
+    #[serde(default)]
+    pub file: Option<String>,
+    /// Atmosphere: `smooth` (default, C2), `us76` or `table1km`.
+    #[serde(default = "default_atmosphere")]
+    pub atmosphere: String,
+    /// Table interpolation: `vehicle_file` (default: as the vehicle file
+    /// says), `tensor_hermite`, `draper` or `linear` (all five tables).
+    #[serde(default = "default_interp")]
+    pub interpolation: String,
+}
+
+impl Default for VehicleSection {
+    fn default() -> Self {
+        Self {
+            file: None,
+            atmosphere: default_atmosphere(),
+            interpolation: default_interp(),
+        }
+    }
+}
+
+fn default_atmosphere() -> String {
+    "smooth".into()
+}
+fn default_interp() -> String {
+    "vehicle_file".into()
+}
+
+/// `[initial_state]` (seed Eq V.142 names; Earth-relative NED velocity).
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InitialState {
+    /// Radius from the Earth's centre [ft].
+    pub radius_ft: f64,
+    /// Longitude [deg].
+    pub longitude_deg: f64,
+    /// Geocentric latitude [deg].
+    pub latitude_deg: f64,
+    /// Earth-relative velocity, north [ft/s].
+    pub v_north_ft_s: f64,
+    /// Earth-relative velocity, east [ft/s].
+    pub v_east_ft_s: f64,
+    /// Earth-relative velocity, down [ft/s].
+    pub v_down_ft_s: f64,
+    /// Mass [lb].
+    pub mass_lb: f64,
+    /// Initial angle of attack [deg] (default: the guess schedule's first value).
+    #[serde(default)]
+    pub alpha_deg: Option<f64>,
+    /// Initial equivalence ratio (default: the guess schedule's first value).
+    #[serde(default)]
+    pub phi: Option<f64>,
+}
+
+impl InitialState {
+    /// The seed's takeoff state, Eq V.142.
+    pub const V142: InitialState = InitialState {
+        radius_ft: 20_909_723.0,
+        longitude_deg: 280.0,
+        latitude_deg: 28.5225,
+        v_north_ft_s: 444.889,
+        v_east_ft_s: -37.5695,
+        v_down_ft_s: -6.46676,
+        mass_lb: 299_000.0,
+        alpha_deg: None,
+        phi: None,
+    };
+}
+
+/// `[start]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StartSection {
+    /// Configuration of the previous leg, relative to this file: it is
+    /// solved first and this leg starts from its end state.
+    pub previous_leg_config: String,
+}
+
+/// `[target]`.
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TargetSection {
+    /// Cutoff air-relative speed Omega (Eqs V.93-V.94) [ft/s].
+    pub v_target_ft_s: f64,
+    /// Dynamic-pressure target/limit Q_D [psf].
+    #[serde(default = "default_qd")]
+    pub q_target_psf: f64,
+}
+
+fn default_qd() -> f64 {
+    1000.0
+}
+
+/// `[cost]`.
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CostSection {
+    /// Leg 2: K_Q of L_2 = K_Q (Q - Q_D)^2 (Eq V.107) [lb/(psf^2 s)].
+    #[serde(default = "default_kq")]
+    pub k_q_lb_per_psf2_s: f64,
+    /// Leg 1: initial gain K_Q1 of the one-sided penalty K (Q - Q_D)^2 for
+    /// Q > Q_D (Eq V.106) [lb/(psf^2 s)]; raised by `penalty_factor` while
+    /// Q exceeds Q_D by more than `q_excess_tol_psf` at convergence.
+    #[serde(default = "default_kq1")]
+    pub k_q1_initial_lb_per_psf2_s: f64,
+    /// Penalty-gain factor [-].
+    #[serde(default = "default_pf")]
+    pub penalty_factor: f64,
+    /// Largest penalty gain [lb/(psf^2 s)].
+    #[serde(default = "default_pmax")]
+    pub penalty_max_lb_per_psf2_s: f64,
+    /// Allowed excess of Q over Q_D on leg 1 at convergence [psf].
+    #[serde(default = "default_qtol")]
+    pub q_excess_tol_psf: f64,
+    /// Control-smoothing weight K_s of K_s ((alpha_c - alpha)/1 deg)^2 +
+    /// K_s ((u_c - u_a)/0.1)^2 [lb/s] (regularises the lagged controls).
+    #[serde(default = "default_ks")]
+    pub smoothing_lb_s: f64,
+}
+
+fn default_kq() -> f64 {
+    1.0
+}
+fn default_kq1() -> f64 {
+    1.0
+}
+fn default_pf() -> f64 {
+    10.0
+}
+fn default_pmax() -> f64 {
+    1.0e4
+}
+fn default_qtol() -> f64 {
+    2.0
+}
+fn default_ks() -> f64 {
+    0.01
+}
+
+impl Default for CostSection {
+    fn default() -> Self {
+        Self {
+            k_q_lb_per_psf2_s: default_kq(),
+            k_q1_initial_lb_per_psf2_s: default_kq1(),
+            penalty_factor: default_pf(),
+            penalty_max_lb_per_psf2_s: default_pmax(),
+            q_excess_tol_psf: default_qtol(),
+            smoothing_lb_s: default_ks(),
+        }
+    }
+}
+
+/// `[controls]`.
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControlsSection {
+    /// First-order lag between the commanded and the flown alpha and
+    /// throttle control [s] (makes dQ/dt a function of the state, so the
+    /// terminal constraint Psi = (Q - Q_D, dQ/dt) is exact; see docs/LEGS.md).
+    #[serde(default = "default_lag")]
+    pub lag_s: f64,
+    /// Largest equivalence ratio (penalised above) [-]; default the vehicle's `phi_max`.
+    #[serde(default)]
+    pub phi_max: Option<f64>,
+}
+
+fn default_lag() -> f64 {
+    2.0
+}
+
+impl Default for ControlsSection {
+    fn default() -> Self {
+        Self {
+            lag_s: default_lag(),
+            phi_max: None,
+        }
+    }
+}
+
+/// `[guess]`: piecewise-linear alpha and equivalence ratio schedules.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GuessSection {
+    /// Schedule variable: `time` (breakpoints in s from the leg start) or
+    /// `mach` (breakpoints in Mach; flown open loop to build the history).
+    pub against: String,
+    /// Breakpoints [s or Mach], strictly increasing (held beyond the ends).
+    pub breakpoints: Vec<f64>,
+    /// Angle of attack at the breakpoints [deg].
+    pub alpha_deg: Vec<f64>,
+    /// Equivalence ratio at the breakpoints [-].
+    pub phi: Vec<f64>,
+    /// Optional dynamic-pressure profile at the breakpoints [psf]: alpha is
+    /// then set by a Q-tracking law, limited above by `alpha_deg`.
+    #[serde(default)]
+    pub q_track_psf: Option<Vec<f64>>,
+    /// Time constant of the Q-tracking law [s].
+    #[serde(default = "default_track_tc")]
+    pub track_time_constant_s: f64,
+}
+
+fn default_track_tc() -> f64 {
+    20.0
+}
+
+/// `[solver]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SolverSection {
+    /// Integrator: `rk4_discrete` (default: RK4 with its exact discrete
+    /// adjoint), `rk4` or `dormand_prince`.
+    #[serde(default = "default_integrator")]
+    pub integrator: String,
+    /// Largest RK4 step [s].
+    #[serde(default = "default_step")]
+    pub max_step_s: f64,
+    /// Dormand-Prince relative tolerance [-].
+    #[serde(default = "default_rtol")]
+    pub rtol: f64,
+    /// Dormand-Prince absolute tolerance (per state reference scale) [-].
+    #[serde(default = "default_rtol")]
+    pub atol: f64,
+    /// Control intervals over the guess's duration [-].
+    #[serde(default = "default_intervals")]
+    pub intervals: usize,
+    /// Iteration limit [-].
+    #[serde(default = "default_iters")]
+    pub max_iterations: usize,
+    /// Convergence: |Q(tau) - Q_D| [psf].
+    #[serde(default = "default_tolq")]
+    pub tol_q_psf: f64,
+    /// Convergence: |dQ/dt(tau)| [psf/s].
+    #[serde(default = "default_tolqd")]
+    pub tol_qdot_psf_s: f64,
+    /// Convergence: optimality measure relative to the cost scale [-].
+    #[serde(default = "default_tolopt")]
+    pub tol_optimality: f64,
+    /// L-BFGS memory for the cost part of the step (0 = steepest descent).
+    #[serde(default = "default_qn")]
+    pub quasi_newton: usize,
+    /// Control weighting: `identity` or `min_h`.
+    #[serde(default = "default_weighting")]
+    pub weighting: String,
+    /// Forward integration gives up beyond this time [s].
+    #[serde(default = "default_tmax")]
+    pub max_time_s: f64,
+}
+
+fn default_integrator() -> String {
+    "rk4_discrete".into()
+}
+fn default_step() -> f64 {
+    1.0
+}
+fn default_rtol() -> f64 {
+    1e-8
+}
+fn default_intervals() -> usize {
+    50
+}
+fn default_iters() -> usize {
+    400
+}
+fn default_tolq() -> f64 {
+    0.1
+}
+fn default_tolqd() -> f64 {
+    0.05
+}
+fn default_tolopt() -> f64 {
+    1e-6
+}
+fn default_qn() -> usize {
+    20
+}
+fn default_weighting() -> String {
+    "identity".into()
+}
+fn default_tmax() -> f64 {
+    3000.0
+}
+
+impl Default for SolverSection {
+    fn default() -> Self {
+        Self {
+            integrator: default_integrator(),
+            max_step_s: default_step(),
+            rtol: default_rtol(),
+            atol: default_rtol(),
+            intervals: default_intervals(),
+            max_iterations: default_iters(),
+            tol_q_psf: default_tolq(),
+            tol_qdot_psf_s: default_tolqd(),
+            tol_optimality: default_tolopt(),
+            quasi_newton: default_qn(),
+            weighting: default_weighting(),
+            max_time_s: default_tmax(),
+        }
+    }
+}
+
+fn line_of(text: &str, offset: usize) -> usize {
+    text[..offset.min(text.len())].matches('\n').count() + 1
+}
+
+struct Check<'a> {
+    file: &'a str,
+}
+
+impl Check<'_> {
+    fn range(&self, field: &str, v: f64, lo: f64, hi: f64) -> Result<f64, ConfigError> {
+        if v.is_finite() && v >= lo && v <= hi {
+            Ok(v)
+        } else {
+            Err(ConfigError::Range {
+                file: self.file.into(),
+                field: field.into(),
+                value: v,
+                range: format!("[{lo}, {hi}]"),
+            })
+        }
+    }
+    fn positive(&self, field: &str, v: f64, hi: f64) -> Result<f64, ConfigError> {
+        if v.is_finite() && v > 0.0 && v <= hi {
+            Ok(v)
+        } else {
+            Err(ConfigError::Range {
+                file: self.file.into(),
+                field: field.into(),
+                value: v,
+                range: format!("(0, {hi}]"),
+            })
+        }
+    }
+    fn count(&self, field: &str, v: usize, lo: usize, hi: usize) -> Result<usize, ConfigError> {
+        if (lo..=hi).contains(&v) {
+            Ok(v)
+        } else {
+            Err(ConfigError::Range {
+                file: self.file.into(),
+                field: field.into(),
+                value: v as f64,
+                range: format!("[{lo}, {hi}]"),
+            })
+        }
+    }
+    fn choice<'s>(
+        &self,
+        field: &str,
+        v: &'s str,
+        allowed: &[&str],
+    ) -> Result<&'s str, ConfigError> {
+        if allowed.contains(&v) {
+            Ok(v)
+        } else {
+            Err(self.invalid(field, format!("`{v}` is not one of {}", allowed.join(", "))))
+        }
+    }
+    fn invalid(&self, field: &str, message: String) -> ConfigError {
+        ConfigError::Invalid {
+            file: self.file.into(),
+            field: field.into(),
+            message,
+        }
+    }
+}
+
+impl LegConfig {
+    /// Read and validate a configuration file.
+    pub fn load(path: &Path) -> Result<LegConfig, ConfigError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| ConfigError::Io {
+            file: file.clone(),
+            message: e.to_string(),
+        })?;
+        let mut cfg = Self::parse(&text, &file)?;
+        cfg.dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        Ok(cfg)
+    }
+
+    /// Parse and validate the text of a configuration (`file` names it in errors).
+    pub fn parse(text: &str, file: &str) -> Result<LegConfig, ConfigError> {
+        let mut cfg: LegConfig = toml::from_str(text).map_err(|e| ConfigError::Syntax {
+            file: file.into(),
+            line: e.span().map_or(0, |s| line_of(text, s.start)),
+            message: e.message().replace('\n', " ").trim().to_string(),
+        })?;
+        cfg.file = file.into();
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    /// Range and consistency checks (every field).
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let ck = Check { file: &self.file };
+        ck.count("leg", self.leg as usize, 1, 2)?;
+        ck.choice(
+            "vehicle.atmosphere",
+            &self.vehicle.atmosphere,
+            &["smooth", "us76", "table1km"],
+        )?;
+        ck.choice(
+            "vehicle.interpolation",
+            &self.vehicle.interpolation,
+            &["vehicle_file", "tensor_hermite", "draper", "linear"],
+        )?;
+        if let Some(s) = &self.initial_state {
+            let r_min = hsv_dynamics::planet::R_REF_FT - 5000.0;
+            ck.range("initial_state.radius_ft", s.radius_ft, r_min, r_min + 1.0e6)?;
+            ck.range(
+                "initial_state.longitude_deg",
+                s.longitude_deg,
+                -360.0,
+                360.0,
+            )?;
+            ck.range("initial_state.latitude_deg", s.latitude_deg, -89.0, 89.0)?;
+            ck.range("initial_state.v_north_ft_s", s.v_north_ft_s, -3.0e4, 3.0e4)?;
+            ck.range("initial_state.v_east_ft_s", s.v_east_ft_s, -3.0e4, 3.0e4)?;
+            ck.range("initial_state.v_down_ft_s", s.v_down_ft_s, -3.0e4, 3.0e4)?;
+            ck.range("initial_state.mass_lb", s.mass_lb, 1.4e5, 3.0e5)?;
+            if s.v_north_ft_s.hypot(s.v_east_ft_s) < 1.0 {
+                return Err(ck.invalid(
+                    "initial_state.v_north_ft_s",
+                    "the horizontal speed must be at least 1 ft/s (heading undefined)".into(),
+                ));
+            }
+            if let Some(a) = s.alpha_deg {
+                ck.range("initial_state.alpha_deg", a, -5.0, 25.0)?;
+            }
+            if let Some(p) = s.phi {
+                ck.range("initial_state.phi", p, 0.0, 10.0)?;
+            }
+        }
+        match (self.leg, &self.initial_state, &self.start) {
+            (_, Some(_), Some(_)) => {
+                return Err(ck.invalid(
+                    "start.previous_leg_config",
+                    "give either [initial_state] or [start], not both".into(),
+                ));
+            }
+            (1, _, Some(_)) => {
+                return Err(ck.invalid(
+                    "start.previous_leg_config",
+                    "leg 1 starts at takeoff: give [initial_state] (or nothing for Eq V.142)"
+                        .into(),
+                ));
+            }
+            (2, None, None) => {
+                return Err(ck.invalid(
+                    "initial_state",
+                    "leg 2 needs [initial_state] or [start] previous_leg_config".into(),
+                ));
+            }
+            _ => {}
+        }
+        let t = &self.target;
+        ck.range("target.v_target_ft_s", t.v_target_ft_s, 500.0, 26_000.0)?;
+        ck.range("target.q_target_psf", t.q_target_psf, 100.0, 3000.0)?;
+        let c = &self.cost;
+        ck.range("cost.k_q_lb_per_psf2_s", c.k_q_lb_per_psf2_s, 0.0, 1e6)?;
+        ck.range(
+            "cost.k_q1_initial_lb_per_psf2_s",
+            c.k_q1_initial_lb_per_psf2_s,
+            0.0,
+            1e6,
+        )?;
+        ck.range("cost.penalty_factor", c.penalty_factor, 1.0, 1e3)?;
+        ck.range(
+            "cost.penalty_max_lb_per_psf2_s",
+            c.penalty_max_lb_per_psf2_s,
+            0.0,
+            1e9,
+        )?;
+        ck.positive("cost.q_excess_tol_psf", c.q_excess_tol_psf, 100.0)?;
+        ck.range("cost.smoothing_lb_s", c.smoothing_lb_s, 0.0, 1e4)?;
+        ck.range("controls.lag_s", self.controls.lag_s, 0.05, 60.0)?;
+        if let Some(p) = self.controls.phi_max {
+            ck.positive("controls.phi_max", p, 10.0)?;
+        }
+        let g = &self.guess;
+        ck.choice("guess.against", &g.against, &["time", "mach"])?;
+        let nb = ck.count("guess.breakpoints", g.breakpoints.len(), 1, 10_000)?;
+        if g.alpha_deg.len() != nb {
+            return Err(ck.invalid(
+                "guess.alpha_deg",
+                format!("{} values for {nb} breakpoints", g.alpha_deg.len()),
+            ));
+        }
+        if g.phi.len() != nb {
+            return Err(ck.invalid(
+                "guess.phi",
+                format!("{} values for {nb} breakpoints", g.phi.len()),
+            ));
+        }
+        if let Some(qt) = &g.q_track_psf {
+            if qt.len() != nb {
+                return Err(ck.invalid(
+                    "guess.q_track_psf",
+                    format!("{} values for {nb} breakpoints", qt.len()),
+                ));
+            }
+            for (i, q) in qt.iter().enumerate() {
+                ck.range(&format!("guess.q_track_psf[{i}]"), *q, 10.0, 5000.0)?;
+            }
+        }
+        ck.range(
+            "guess.track_time_constant_s",
+            g.track_time_constant_s,
+            0.5,
+            1000.0,
+        )?;
+        let (lo, hi) = if g.against == "time" {
+            (0.0, 1e5)
+        } else {
+            (0.0, 30.0)
+        };
+        for (i, b) in g.breakpoints.iter().enumerate() {
+            ck.range(&format!("guess.breakpoints[{i}]"), *b, lo, hi)?;
+            if i > 0 && *b <= g.breakpoints[i - 1] {
+                return Err(ck.invalid(
+                    &format!("guess.breakpoints[{i}]"),
+                    format!("{b} must exceed the previous breakpoint (strictly increasing)"),
+                ));
+            }
+        }
+        for (i, a) in g.alpha_deg.iter().enumerate() {
+            ck.range(&format!("guess.alpha_deg[{i}]"), *a, -5.0, 25.0)?;
+        }
+        for (i, p) in g.phi.iter().enumerate() {
+            ck.range(&format!("guess.phi[{i}]"), *p, 0.0, 10.0)?;
+        }
+        let s = &self.solver;
+        ck.choice(
+            "solver.integrator",
+            &s.integrator,
+            &["rk4_discrete", "rk4", "dormand_prince"],
+        )?;
+        ck.positive("solver.max_step_s", s.max_step_s, 100.0)?;
+        ck.range("solver.rtol", s.rtol, 1e-14, 1e-2)?;
+        ck.range("solver.atol", s.atol, 1e-14, 1e-2)?;
+        ck.count("solver.intervals", s.intervals, 4, 5000)?;
+        ck.count("solver.max_iterations", s.max_iterations, 0, 1_000_000)?;
+        ck.positive("solver.tol_q_psf", s.tol_q_psf, 100.0)?;
+        ck.positive("solver.tol_qdot_psf_s", s.tol_qdot_psf_s, 100.0)?;
+        ck.positive("solver.tol_optimality", s.tol_optimality, 1.0)?;
+        ck.count("solver.quasi_newton", s.quasi_newton, 0, 200)?;
+        ck.choice("solver.weighting", &s.weighting, &["identity", "min_h"])?;
+        ck.positive("solver.max_time_s", s.max_time_s, 1e5)?;
+        if let Some(f) = &self.vehicle.file
+            && f.trim().is_empty()
+        {
+            return Err(ck.invalid("vehicle.file", "empty path".into()));
+        }
+        Ok(())
+    }
+
+    /// The initial state to use (leg 1 default: Eq V.142).
+    pub fn initial_state_or_default(&self) -> Option<InitialState> {
+        match (self.leg, self.initial_state) {
+            (_, Some(s)) => Some(s),
+            (1, None) => Some(InitialState::V142),
+            _ => None,
+        }
+    }
+}

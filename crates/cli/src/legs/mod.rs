@@ -1,0 +1,499 @@
+//! Ascent legs 1 and 2 (seed V.B.3.a-V.B.3.g) end to end: config ->
+//! vehicle (tables, interpolation choice) -> 7-state trimmed model ->
+//! [`LegProblem`] -> guess from the config's schedules -> `hsv_tpbvp::solve`
+//! -> [`LegSummary`]. Leg 2 starts from the end state of leg 1, solved on the
+//! way (`[start] previous_leg_config`) or given as `[initial_state]`.
+//! Formulation, treatment of dQ/dt and measured results: docs/LEGS.md.
+
+pub mod channels;
+pub mod guess;
+pub mod problem;
+
+use std::path::Path;
+
+use hsv_dynamics::atmosphere::{Atmosphere, AtmosphereKind};
+use hsv_dynamics::model7::{Model7, ModelOptions};
+use hsv_dynamics::units::{G0_FT_S2, deg_to_rad, lbm_to_slug, rad_to_deg};
+use hsv_dynamics::vehicle::Vehicle;
+use hsv_dynamics::{Engines, model7::ElevonMode};
+use hsv_tpbvp::{
+    Guess, IterationRecord, Method, Observer, PenaltySchedule, Solution, SolveError, SolverOptions,
+    Weighting,
+};
+
+use crate::config::{ConfigError, LegConfig};
+pub use guess::{Against, GuessError, GuessSchedule, Schedule};
+pub use problem::LegProblem;
+
+/// Errors of a leg solve (each one line).
+#[derive(Debug, thiserror::Error)]
+pub enum LegError {
+    /// Configuration.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// Vehicle file or tables.
+    #[error("{file}: vehicle: {message}")]
+    Vehicle {
+        /// Config file.
+        file: String,
+        /// Vehicle error (one line).
+        message: String,
+    },
+    /// Guess construction.
+    #[error("{file}: guess: {source}")]
+    Guess {
+        /// Config file.
+        file: String,
+        /// Cause.
+        source: GuessError,
+    },
+    /// Solver failure without a usable iterate.
+    #[error("{file}: leg {leg}: solver: {message}")]
+    Solve {
+        /// Config file.
+        file: String,
+        /// Leg.
+        leg: u32,
+        /// Message.
+        message: String,
+    },
+}
+
+/// A fully set-up leg: problem, guess and solver options.
+#[derive(Debug)]
+pub struct LegSetup {
+    /// The configuration.
+    pub config: LegConfig,
+    /// The problem.
+    pub problem: LegProblem,
+    /// The initial guess.
+    pub guess: Guess,
+    /// Solver options.
+    pub options: SolverOptions,
+    /// The previous leg's result when it was solved on the way.
+    pub previous: Option<Box<LegSummary>>,
+}
+
+/// Result of a leg solve, with the figures the CLI reports.
+#[derive(Debug, Clone)]
+pub struct LegSummary {
+    /// Leg number.
+    pub leg: u32,
+    /// Converged to the tolerances (penalty schedule included).
+    pub converged: bool,
+    /// Accepted iterations.
+    pub iterations: usize,
+    /// Wall time of this leg's solve [s].
+    pub wall_s: f64,
+    /// Total cost J [lb] (propellant + penalties + smoothing).
+    pub cost_lb: f64,
+    /// Propellant used on the leg [lb].
+    pub propellant_lb: f64,
+    /// Leg duration [s].
+    pub final_time_s: f64,
+    /// Final state: (name, value), units in the names.
+    pub final_state: Vec<(&'static str, f64)>,
+    /// Terminal constraints (name, value).
+    pub terminal: Vec<(String, f64)>,
+    /// Largest Q on the leg's grid [psf].
+    pub q_max_psf: f64,
+    /// Share of the leg's time with |Q - Q_D| <= 5 psf.
+    pub q_within_5psf_fraction: f64,
+    /// Lowest altitude on the leg's grid [ft] (no ground constraint is imposed).
+    pub altitude_min_ft: f64,
+    /// Optimality measure (relative to the cost scale).
+    pub optimality: f64,
+    /// Final augmented state (9) (the next leg's initial state).
+    pub x_final: [f64; 9],
+    /// Solver failure message when the best iterate is reported.
+    pub failure: Option<String>,
+    /// The solver's solution (grid histories).
+    pub solution: Solution,
+    /// The previous leg, when it was solved on the way.
+    pub previous: Option<Box<LegSummary>>,
+}
+
+fn vehicle_for(cfg: &LegConfig) -> Result<Vehicle, LegError> {
+    let verr = |message: String| LegError::Vehicle {
+        file: cfg.file.clone(),
+        message,
+    };
+    let (text, name, dir) = match &cfg.vehicle.file {
+        None => (
+            Vehicle::winged_cone_toml().to_string(),
+            "data/winged-cone/vehicle.toml (embedded)".to_string(),
+            None,
+        ),
+        Some(f) => {
+            let p = cfg.dir.join(f);
+            let t = std::fs::read_to_string(&p)
+                .map_err(|e| verr(format!("{}: cannot read: {e}", p.display())))?;
+            (
+                t,
+                p.display().to_string(),
+                Some(p.parent().map(Path::to_path_buf).unwrap_or_default()),
+            )
+        }
+    };
+    let text = if cfg.vehicle.interpolation == "vehicle_file" {
+        text
+    } else {
+        let mut doc: toml::Table = toml::from_str(&text)
+            .map_err(|e| verr(format!("{name}: {}", e.message().replace('\n', " "))))?;
+        for (sec, key) in [
+            ("aero", "basic"),
+            ("aero", "elevon"),
+            ("aero", "cmq"),
+            ("propulsion", "ct"),
+            ("propulsion", "isp"),
+        ] {
+            if let Some(t) = doc
+                .get_mut(sec)
+                .and_then(|s| s.get_mut(key))
+                .and_then(|t| t.as_table_mut())
+            {
+                t.insert(
+                    "scheme".into(),
+                    toml::Value::String(cfg.vehicle.interpolation.clone()),
+                );
+            }
+        }
+        toml::to_string(&doc).map_err(|e| verr(format!("{name}: {e}")))?
+    };
+    let one_line = |e: hsv_dynamics::vehicle::VehicleError| e.to_string().replace('\n', " ");
+    match dir {
+        None => Vehicle::from_embedded_tables(&text, &name).map_err(|e| verr(one_line(e))),
+        Some(d) => Vehicle::from_toml_str_with(&text, &name, &|rel: &str| {
+            let p = d.join(rel);
+            let n = p.display().to_string();
+            std::fs::read_to_string(&p)
+                .map(|t| (n.clone(), t))
+                .map_err(|e| (n, e.to_string()))
+        })
+        .map_err(|e| verr(one_line(e))),
+    }
+}
+
+fn schedule_of(cfg: &LegConfig) -> GuessSchedule {
+    let g = &cfg.guess;
+    GuessSchedule {
+        against: if g.against == "mach" {
+            Against::Mach
+        } else {
+            Against::Time
+        },
+        alpha_rad: Schedule {
+            at: g.breakpoints.clone(),
+            values: g.alpha_deg.iter().map(|a| deg_to_rad(*a)).collect(),
+        },
+        phi: Schedule {
+            at: g.breakpoints.clone(),
+            values: g.phi.clone(),
+        },
+        q_track_psf: g.q_track_psf.as_ref().map(|q| Schedule {
+            at: g.breakpoints.clone(),
+            values: q.clone(),
+        }),
+        track_time_constant_s: g.track_time_constant_s,
+    }
+}
+
+fn options_of(cfg: &LegConfig) -> SolverOptions {
+    let s = &cfg.solver;
+    let method = match s.integrator.as_str() {
+        "rk4" => Method::Rk4 {
+            max_step: s.max_step_s,
+        },
+        "dormand_prince" => Method::DormandPrince {
+            rtol: s.rtol,
+            atol: s.atol,
+        },
+        _ => Method::Rk4Discrete {
+            max_step: s.max_step_s,
+        },
+    };
+    SolverOptions {
+        method,
+        weighting: if s.weighting == "min_h" {
+            Weighting::MinH { floor: 1e-3 }
+        } else {
+            Weighting::Identity
+        },
+        max_iterations: s.max_iterations,
+        tol_constraints: 1.0,
+        tol_optimality: s.tol_optimality,
+        refinements: 0,
+        quasi_newton: s.quasi_newton,
+        adapt_v: false,
+        merit_rho: 1.0,
+        penalty: PenaltySchedule {
+            initial_gain: cfg.cost.k_q1_initial_lb_per_psf2_s,
+            factor: cfg.cost.penalty_factor,
+            max_gain: cfg.cost.penalty_max_lb_per_psf2_s,
+            tol: cfg.cost.q_excess_tol_psf,
+        },
+        ..SolverOptions::default()
+    }
+}
+
+/// Build the leg from a validated config: vehicle, model, initial state
+/// (solving the previous leg when the config says so), problem, guess.
+pub fn setup(cfg: LegConfig, observer: &mut dyn Observer) -> Result<LegSetup, LegError> {
+    let vehicle = vehicle_for(&cfg)?;
+    let phi_max = cfg.controls.phi_max.unwrap_or(vehicle.limits.phi_max);
+    let atm = AtmosphereKind::parse(&cfg.vehicle.atmosphere).unwrap_or_default();
+    let model = Model7::new(
+        vehicle,
+        ModelOptions {
+            atmosphere: Atmosphere::new(atm),
+            engines: Engines {
+                airbreathing: true,
+                rocket: false,
+            },
+            elevon: ElevonMode::Trim,
+            ..ModelOptions::default()
+        },
+    );
+    let sched = schedule_of(&cfg);
+    let mut previous = None;
+    let x0: [f64; 9] = if let Some(s) = cfg.initial_state_or_default() {
+        let mut x = [
+            s.radius_ft,
+            deg_to_rad(s.longitude_deg),
+            deg_to_rad(s.latitude_deg),
+            s.v_north_ft_s,
+            s.v_east_ft_s,
+            s.v_down_ft_s,
+            lbm_to_slug(s.mass_lb),
+            0.0,
+            0.0,
+        ];
+        let alpha0 = s.alpha_deg.map_or(sched.alpha_rad.values[0], deg_to_rad);
+        let phi0 = s.phi.unwrap_or(sched.phi.values[0]);
+        x[7] = alpha0;
+        x[8] = phi0.max(0.0).sqrt();
+        x
+    } else {
+        let prev = cfg
+            .start
+            .as_ref()
+            .map(|s| cfg.dir.join(&s.previous_leg_config))
+            .expect("validated: leg 2 has [initial_state] or [start]");
+        let pcfg = LegConfig::load(&prev)?;
+        if pcfg.leg + 1 != cfg.leg {
+            return Err(ConfigError::Invalid {
+                file: cfg.file.clone(),
+                field: "start.previous_leg_config".into(),
+                message: format!(
+                    "{} is a leg-{} config; leg {} needs leg {}",
+                    prev.display(),
+                    pcfg.leg,
+                    cfg.leg,
+                    cfg.leg - 1
+                ),
+            }
+            .into());
+        }
+        let sum = solve_config(pcfg, observer)?;
+        if sum.failure.is_some() || !sum.converged {
+            return Err(LegError::Solve {
+                file: cfg.file.clone(),
+                leg: sum.leg,
+                message: format!(
+                    "the previous leg did not converge ({}); leg {} not started",
+                    sum.failure.as_deref().unwrap_or("iteration limit"),
+                    cfg.leg
+                ),
+            });
+        }
+        let x = sum.x_final;
+        previous = Some(Box::new(sum));
+        x
+    };
+    let problem = LegProblem::new(
+        model,
+        cfg.leg,
+        x0,
+        cfg.target.v_target_ft_s,
+        cfg.target.q_target_psf,
+        cfg.cost.k_q_lb_per_psf2_s,
+        cfg.cost.smoothing_lb_s,
+        cfg.controls.lag_s,
+        phi_max,
+        cfg.solver.max_time_s,
+        [cfg.solver.tol_q_psf, cfg.solver.tol_qdot_psf_s],
+    );
+    let guess = sched
+        .build(&problem, cfg.solver.intervals)
+        .map_err(|source| LegError::Guess {
+            file: cfg.file.clone(),
+            source,
+        })?;
+    let options = options_of(&cfg);
+    Ok(LegSetup {
+        config: cfg,
+        problem,
+        guess,
+        options,
+        previous,
+    })
+}
+
+/// Q statistics over a solution's grid: (max Q, share of time within 5 psf of Q_D).
+pub fn q_stats(p: &LegProblem, sol: &Solution) -> (f64, f64) {
+    let nb = sol.times.len();
+    let q: Vec<f64> = (0..nb)
+        .map(|b| p.q_and_grad(&sol.states[b * 9..(b + 1) * 9]).0)
+        .collect();
+    let qmax = q.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let inside = |v: f64| ((v - p.q_d_psf).abs() <= 5.0) as u8 as f64;
+    let mut within = 0.0;
+    let mut total = 0.0;
+    for b in 1..nb {
+        let dt = sol.times[b] - sol.times[b - 1];
+        within += 0.5 * dt * (inside(q[b]) + inside(q[b - 1]));
+        total += dt;
+    }
+    (qmax, if total > 0.0 { within / total } else { 0.0 })
+}
+
+/// Named final state (units in the names).
+pub fn named_state(p: &LegProblem, x: &[f64]) -> Vec<(&'static str, f64)> {
+    let (q, _) = p.q_and_grad(x);
+    let (qd, _) = p.qdot_and_grad(x);
+    let vh = x[3].hypot(x[4]);
+    vec![
+        ("radius_ft", x[0]),
+        ("altitude_ft", x[0] - p.model.options.planet.r_ref_ft),
+        ("longitude_deg", rad_to_deg(x[1])),
+        ("latitude_deg", rad_to_deg(x[2])),
+        ("v_north_ft_s", x[3]),
+        ("v_east_ft_s", x[4]),
+        ("v_down_ft_s", x[5]),
+        ("mass_lb", x[6] * G0_FT_S2),
+        ("speed_ft_s", (vh * vh + x[5] * x[5]).sqrt()),
+        ("mach", p.mach(x)),
+        ("flight_path_angle_deg", rad_to_deg((-x[5] / vh).atan())),
+        ("q_psf", q),
+        ("qdot_psf_s", qd),
+        ("alpha_deg", rad_to_deg(x[7])),
+        ("phi", x[8] * x[8]),
+    ]
+}
+
+/// Solve a prepared leg.
+pub fn solve_setup(setup: &LegSetup, observer: &mut dyn Observer) -> Result<LegSummary, LegError> {
+    let p = &setup.problem;
+    let (sol, failure) = match hsv_tpbvp::solve(p, setup.guess.clone(), &setup.options, observer) {
+        Ok(s) => (s, None),
+        Err(SolveError::StepFailure {
+            best,
+            iteration,
+            rejections,
+            cause,
+            ..
+        }) => (
+            *best,
+            Some(format!(
+                "step control failed at iteration {iteration} after {rejections} rejected steps ({cause})"
+            )),
+        ),
+        Err(e) => {
+            return Err(LegError::Solve {
+                file: setup.config.file.clone(),
+                leg: p.leg,
+                message: e.to_string().replace('\n', " "),
+            });
+        }
+    };
+    let nb = sol.times.len();
+    let mut x_final = [0.0; 9];
+    x_final.copy_from_slice(&sol.states[(nb - 1) * 9..nb * 9]);
+    let (q_max_psf, frac) = q_stats(p, &sol);
+    let names = p.constraint_names_owned();
+    Ok(LegSummary {
+        leg: p.leg,
+        converged: sol.converged,
+        iterations: sol.iterations,
+        wall_s: sol.wall_s,
+        cost_lb: sol.cost,
+        propellant_lb: p.propellant_lb(&x_final),
+        final_time_s: sol.final_time,
+        final_state: named_state(p, &x_final),
+        terminal: names
+            .into_iter()
+            .zip(sol.constraints.iter().copied())
+            .collect(),
+        q_max_psf,
+        q_within_5psf_fraction: frac,
+        altitude_min_ft: (0..nb)
+            .map(|b| sol.states[b * 9] - p.model.options.planet.r_ref_ft)
+            .fold(f64::INFINITY, f64::min),
+        optimality: sol.optimality / p.cost_ref_lb,
+        x_final,
+        failure,
+        solution: sol,
+        previous: None,
+    })
+}
+
+impl LegProblem {
+    fn constraint_names_owned(&self) -> Vec<String> {
+        hsv_tpbvp::Problem::constraint_names(self)
+    }
+}
+
+/// Set up and solve a validated config (the previous leg first, if named).
+pub fn solve_config(cfg: LegConfig, observer: &mut dyn Observer) -> Result<LegSummary, LegError> {
+    solve_config_with_setup(cfg, observer).map(|(_, s)| s)
+}
+
+/// As [`solve_config`], also returning the set-up leg (problem, guess).
+pub fn solve_config_with_setup(
+    cfg: LegConfig,
+    observer: &mut dyn Observer,
+) -> Result<(LegSetup, LegSummary), LegError> {
+    let mut s = setup(cfg, observer)?;
+    let mut sum = solve_setup(&s, observer)?;
+    sum.previous = s.previous.take();
+    Ok((s, sum))
+}
+
+/// An observer that forwards to a closure (progress display).
+pub struct Progress<F: FnMut(&IterationRecord)>(pub F);
+
+impl<F: FnMut(&IterationRecord)> Observer for Progress<F> {
+    fn on_iteration(&mut self, record: &IterationRecord) {
+        (self.0)(record)
+    }
+}
+
+/// The leg's history (trajectory with the derived channels, controls,
+/// costates, iterations, summary with the config echoed), for MCAP output.
+pub fn history(
+    p: &LegProblem,
+    sum: &LegSummary,
+    config_text: &str,
+) -> Result<crate::histories::History, crate::histories::HistoryError> {
+    let names = p.constraint_names_owned();
+    let mut h = crate::histories::History::from_solution(
+        &sum.solution,
+        p,
+        &names,
+        &format!("leg {}", sum.leg),
+    )?;
+    h.summary.config = serde_json::json!({ "toml": config_text });
+    let e = &mut h.summary.extra;
+    e.insert("propellant_lb".into(), serde_json::json!(sum.propellant_lb));
+    e.insert("q_max_psf".into(), serde_json::json!(sum.q_max_psf));
+    e.insert(
+        "q_within_5psf_fraction".into(),
+        serde_json::json!(sum.q_within_5psf_fraction),
+    );
+    let mut fs = serde_json::Map::new();
+    for (n, v) in &sum.final_state {
+        fs.insert((*n).to_string(), serde_json::json!(v));
+    }
+    e.insert("final_state".into(), serde_json::Value::Object(fs));
+    Ok(h)
+}

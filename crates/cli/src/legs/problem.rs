@@ -1,0 +1,357 @@
+//! The ascent-leg optimal control problem (seed V.B.3, legs 1 and 2) for
+//! `hsv_tpbvp`, wrapping the 7-state trimmed model `hsv_dynamics::model7`.
+//!
+//! # State and controls
+//! `x = (r, nu, mu, v1, v2, v3, m, alpha, u_a)` [ft, rad, rad, ft/s x3, slug,
+//! rad, -]: the seed's seven states (Eq V.71) plus the flown angle of attack
+//! and throttle control `u_a` (`Phi_a = u_a^2`, Eq V.91), which follow the
+//! commanded ones `c = (u_a,c, alpha_c)` through a first-order lag `T`:
+//! `alpha' = (alpha_c - alpha)/T`, `u_a' = (u_a,c - u_a)/T`.
+//!
+//! # Why the lag: dQ/dt is control-dependent (Eq V.116)
+//! `dQ/dt = (1/2) rho' r' V^2 + rho v . v'` contains `v' = f(x, u)`, so the
+//! seed's `Psi = (Q - Q_D, dQ/dt)` (Eqs V.96-V.97) depends on `u(tau)`; the
+//! seed's `Psi_x` (Eq V.117) differentiates through the states only and
+//! misses `Psi_u du(tau)` (and `Psi_u u'` in the cutoff-time term of Eq
+//! V.46). With alpha and `u_a` carried as states, `dQ/dt` is a function of
+//! the (augmented) state alone, and Eqs V.43/V.46 hold exactly: the adjoint
+//! gradient check (`tests/legs.rs`) confirms both rows of `Psi` to finite
+//! differences. The lag is also the alpha regularisation the digitized
+//! tables need (alpha chatter at table kinks).
+//!
+//! # Costs
+//! * `phi = (m0 - m(tau)) g0` [lb] (Eqs V.103-V.104);
+//! * leg 1: the one-sided penalty `K (Q - Q_D)^2 u0[Q - Q_D]` (Eq V.106) is
+//!   the solver's inequality penalty on `c = (Q - Q_D)/1 psf` with its gain
+//!   schedule; leg 2: `L_2 = K_Q (Q - Q_D)^2` (Eq V.107) as running cost;
+//! * both: `K_s (((alpha_c - alpha)/1 deg)^2 + ((u_a,c - u_a)/0.1)^2)` [lb/s]
+//!   (small control smoothing) and a penalty on `Phi_a > Phi_max`; leg 1
+//!   also penalises altitude below the runway (`h < 0`, per ft).
+//! * cutoff `Omega = (V^2 - V_targ^2)/V_targ^2` on the air-relative speed
+//!   (Eqs V.93-V.94; no wind, so air-relative = Earth-relative).
+//!
+//! Units: the dynamics crate's (ft, s, slug, rad); costs in lb.
+
+use std::cell::RefCell;
+
+use hsv_dynamics::EvalContext;
+use hsv_dynamics::derived::qdot7;
+use hsv_dynamics::model7::{Control7, Model7, State7};
+use hsv_dynamics::units::G0_FT_S2;
+use hsv_dynamics::vehicle::Vehicle;
+use hsv_tpbvp::{Problem, Scales};
+
+/// Number of states of a leg problem.
+pub const N: usize = 9;
+/// Number of controls (commanded u_a, commanded alpha).
+pub const M: usize = 2;
+/// Reference alpha for the smoothing cost [rad] (1 deg).
+pub const ALPHA_REF_RAD: f64 = std::f64::consts::PI / 180.0;
+/// Reference throttle control for the smoothing cost [-].
+pub const UA_REF: f64 = 0.1;
+/// Scale of the leg-1 ground penalty `c = (r_ref - r)/GROUND_PEN_SCALE_FT` [ft]
+/// (altitude above the runway level).
+pub const GROUND_PEN_SCALE_FT: f64 = 1.0;
+/// Scale of the equivalence-ratio penalty `c = (Phi_a - Phi_max)/PHI_PEN_SCALE`.
+pub const PHI_PEN_SCALE: f64 = 0.01;
+
+/// Ascent leg 1 or 2 as a [`Problem`].
+#[derive(Debug)]
+pub struct LegProblem {
+    /// The 7-state trimmed model (air-breathing only).
+    pub model: Model7<Vehicle>,
+    ctx: RefCell<EvalContext>,
+    /// Leg number (1 or 2).
+    pub leg: u32,
+    /// Initial state (9).
+    pub x0: [f64; N],
+    /// Cutoff air-relative speed [ft/s].
+    pub v_target_ft_s: f64,
+    /// Q_D [psf].
+    pub q_d_psf: f64,
+    /// Leg-2 running-cost gain K_Q [lb/(psf^2 s)].
+    pub k_q: f64,
+    /// Smoothing weight K_s [lb/s].
+    pub k_s: f64,
+    /// Control lag T [s].
+    pub lag_s: f64,
+    /// Largest equivalence ratio.
+    pub phi_max: f64,
+    /// Forward-integration time limit [s].
+    pub max_time_s: f64,
+    /// Constraint tolerances used as reference scales: (psf, psf/s).
+    pub tol: [f64; 2],
+    /// Reference cost [lb].
+    pub cost_ref_lb: f64,
+    /// Reference duration [s].
+    pub time_ref_s: f64,
+}
+
+impl LegProblem {
+    /// A leg problem.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        model: Model7<Vehicle>,
+        leg: u32,
+        x0: [f64; N],
+        v_target_ft_s: f64,
+        q_d_psf: f64,
+        k_q: f64,
+        k_s: f64,
+        lag_s: f64,
+        phi_max: f64,
+        max_time_s: f64,
+        tol: [f64; 2],
+    ) -> Self {
+        Self {
+            model,
+            ctx: RefCell::new(EvalContext::new()),
+            leg,
+            x0,
+            v_target_ft_s,
+            q_d_psf,
+            k_q,
+            k_s,
+            lag_s,
+            phi_max,
+            max_time_s,
+            tol,
+            cost_ref_lb: if leg == 1 { 2.0e4 } else { 1.0e5 },
+            time_ref_s: if leg == 1 { 100.0 } else { 500.0 },
+        }
+    }
+
+    fn split(x: &[f64]) -> (State7, Control7) {
+        (
+            State7::from_column_slice(&x[..7]),
+            Control7::new(x[8], 0.0, x[7]),
+        )
+    }
+
+    /// Q [psf] and dQ/dx (9) at an augmented state.
+    pub fn q_and_grad(&self, x: &[f64]) -> (f64, [f64; N]) {
+        let o = &self.model.options;
+        let at = o.atmosphere.eval(x[0] - o.planet.r_ref_ft);
+        let vv = x[3] * x[3] + x[4] * x[4] + x[5] * x[5];
+        let rho = at.density_slug_ft3;
+        let mut g = [0.0; N];
+        g[0] = 0.5 * at.drho_dh * vv;
+        g[3] = rho * x[3];
+        g[4] = rho * x[4];
+        g[5] = rho * x[5];
+        (0.5 * rho * vv, g)
+    }
+
+    /// dQ/dt [psf/s] and its gradient over the augmented state (Eq V.116 with
+    /// the control dependence carried by the alpha and u_a states).
+    pub fn qdot_and_grad(&self, x: &[f64]) -> (f64, [f64; N]) {
+        let (x7, u7) = Self::split(x);
+        let (qd, g10) = qdot7(&self.model, &x7, &u7, &mut self.ctx.borrow_mut());
+        let mut g = [0.0; N];
+        g[..7].copy_from_slice(&g10[..7]);
+        g[7] = g10[9];
+        g[8] = g10[7];
+        (qd, g)
+    }
+
+    /// Mach number at a state.
+    pub fn mach(&self, x: &[f64]) -> f64 {
+        let o = &self.model.options;
+        let at = o.atmosphere.eval(x[0] - o.planet.r_ref_ft);
+        (x[3] * x[3] + x[4] * x[4] + x[5] * x[5]).sqrt() / at.speed_of_sound_ft_s
+    }
+
+    /// Propellant used since the leg start [lb].
+    pub fn propellant_lb(&self, x: &[f64]) -> f64 {
+        (self.x0[6] - x[6]) * G0_FT_S2
+    }
+
+    /// Run `f` with the problem's evaluation context (trim warm start, logs).
+    pub fn with_ctx<R>(&self, f: impl FnOnce(&mut EvalContext) -> R) -> R {
+        f(&mut self.ctx.borrow_mut())
+    }
+
+    /// Trim statistics accumulated by the problem's evaluation context.
+    pub fn trim_stats(&self) -> hsv_dynamics::TrimStats {
+        self.ctx.borrow().trim
+    }
+
+    /// Number of distinct out-of-range table evaluations logged.
+    pub fn out_of_range_summary(&self) -> String {
+        self.ctx.borrow().log.to_string()
+    }
+
+    fn smoothing(&self, x: &[f64], u: &[f64]) -> (f64, [f64; 2]) {
+        let da = (u[1] - x[7]) / ALPHA_REF_RAD;
+        let du = (u[0] - x[8]) / UA_REF;
+        (
+            self.k_s * (da * da + du * du),
+            [
+                2.0 * self.k_s * du / UA_REF,
+                2.0 * self.k_s * da / ALPHA_REF_RAD,
+            ],
+        )
+    }
+}
+
+impl Problem for LegProblem {
+    fn n_states(&self) -> usize {
+        N
+    }
+    fn n_controls(&self) -> usize {
+        M
+    }
+    fn n_constraints(&self) -> usize {
+        2
+    }
+    fn n_inequalities(&self) -> usize {
+        if self.leg == 1 { 3 } else { 1 }
+    }
+    fn initial_state(&self, _p: &[f64], x0: &mut [f64]) {
+        x0.copy_from_slice(&self.x0);
+    }
+    fn dynamics(&self, _t: f64, x: &[f64], u: &[f64], _phase: usize, f: &mut [f64]) {
+        let (x7, u7) = Self::split(x);
+        let f7 = self.model.f(&x7, &u7, &mut self.ctx.borrow_mut());
+        f[..7].copy_from_slice(f7.as_slice());
+        f[7] = (u[1] - x[7]) / self.lag_s;
+        f[8] = (u[0] - x[8]) / self.lag_s;
+    }
+    fn dynamics_jacobians(
+        &self,
+        _t: f64,
+        x: &[f64],
+        _u: &[f64],
+        _phase: usize,
+        fx: &mut [f64],
+        fu: &mut [f64],
+    ) {
+        let (x7, u7) = Self::split(x);
+        let e = self.model.eval(&x7, &u7, &mut self.ctx.borrow_mut());
+        for r in 0..7 {
+            for c in 0..7 {
+                fx[r * N + c] = e.fx[(r, c)];
+            }
+            fx[r * N + 7] = e.fu[(r, 2)];
+            fx[r * N + 8] = e.fu[(r, 0)];
+        }
+        fx[7 * N + 7] = -1.0 / self.lag_s;
+        fx[8 * N + 8] = -1.0 / self.lag_s;
+        fu[7 * M + 1] = 1.0 / self.lag_s;
+        fu[8 * M] = 1.0 / self.lag_s;
+    }
+    fn running_cost(&self, _t: f64, x: &[f64], u: &[f64], _phase: usize) -> f64 {
+        let (ls, _) = self.smoothing(x, u);
+        if self.leg == 2 {
+            let (q, _) = self.q_and_grad(x);
+            let d = q - self.q_d_psf;
+            ls + self.k_q * d * d
+        } else {
+            ls
+        }
+    }
+    fn running_cost_gradients(
+        &self,
+        _t: f64,
+        x: &[f64],
+        u: &[f64],
+        _phase: usize,
+        lx: &mut [f64],
+        lu: &mut [f64],
+    ) {
+        let (_, g) = self.smoothing(x, u);
+        lu[0] = g[0];
+        lu[1] = g[1];
+        lx[8] = -g[0];
+        lx[7] = -g[1];
+        if self.leg == 2 {
+            let (q, qx) = self.q_and_grad(x);
+            let k = 2.0 * self.k_q * (q - self.q_d_psf);
+            for i in 0..N {
+                lx[i] += k * qx[i];
+            }
+        }
+    }
+    fn hamiltonian_uu(
+        &self,
+        _t: f64,
+        _x: &[f64],
+        _u: &[f64],
+        _phase: usize,
+        _lambda: &[f64],
+        huu: &mut [f64],
+    ) -> bool {
+        // f is linear in the commands (the lag), so H_uu is the smoothing term's
+        huu[0] = 2.0 * self.k_s / (UA_REF * UA_REF);
+        huu[3] = 2.0 * self.k_s / (ALPHA_REF_RAD * ALPHA_REF_RAD);
+        huu[1] = 0.0;
+        huu[2] = 0.0;
+        self.k_s > 0.0
+    }
+    fn inequalities(&self, _t: f64, x: &[f64], _u: &[f64], _phase: usize, c: &mut [f64]) {
+        c[0] = (x[8] * x[8] - self.phi_max) / PHI_PEN_SCALE;
+        if self.leg == 1 {
+            let (q, _) = self.q_and_grad(x);
+            c[1] = q - self.q_d_psf;
+            c[2] = (self.model.options.planet.r_ref_ft - x[0]) / GROUND_PEN_SCALE_FT;
+        }
+    }
+    fn inequality_jacobians(
+        &self,
+        _t: f64,
+        x: &[f64],
+        _u: &[f64],
+        _phase: usize,
+        cx: &mut [f64],
+        _cu: &mut [f64],
+    ) {
+        cx[8] = 2.0 * x[8] / PHI_PEN_SCALE;
+        if self.leg == 1 {
+            let (_, qx) = self.q_and_grad(x);
+            cx[N..2 * N].copy_from_slice(&qx);
+            cx[2 * N] = -1.0 / GROUND_PEN_SCALE_FT;
+        }
+    }
+    fn terminal_cost(&self, _t: f64, x: &[f64]) -> f64 {
+        self.propellant_lb(x)
+    }
+    fn terminal_cost_gradient(&self, _t: f64, _x: &[f64], phi_x: &mut [f64]) -> f64 {
+        phi_x[6] = -G0_FT_S2;
+        0.0
+    }
+    fn cutoff(&self, _t: f64, x: &[f64]) -> f64 {
+        let vt2 = self.v_target_ft_s * self.v_target_ft_s;
+        (x[3] * x[3] + x[4] * x[4] + x[5] * x[5] - vt2) / vt2
+    }
+    fn cutoff_gradient(&self, _t: f64, x: &[f64], omega_x: &mut [f64]) -> f64 {
+        let vt2 = self.v_target_ft_s * self.v_target_ft_s;
+        omega_x[3] = 2.0 * x[3] / vt2;
+        omega_x[4] = 2.0 * x[4] / vt2;
+        omega_x[5] = 2.0 * x[5] / vt2;
+        0.0
+    }
+    fn constraints(&self, _t: f64, x: &[f64], psi: &mut [f64]) {
+        psi[0] = self.q_and_grad(x).0 - self.q_d_psf;
+        psi[1] = self.qdot_and_grad(x).0;
+    }
+    fn constraints_jacobian(&self, _t: f64, x: &[f64], psi_x: &mut [f64], _psi_t: &mut [f64]) {
+        psi_x[..N].copy_from_slice(&self.q_and_grad(x).1);
+        psi_x[N..2 * N].copy_from_slice(&self.qdot_and_grad(x).1);
+    }
+    fn max_time(&self) -> f64 {
+        self.max_time_s
+    }
+    fn scales(&self) -> Scales {
+        Scales {
+            states: vec![1.0e4, 1.0e-3, 1.0e-3, 1.0e3, 1.0e2, 1.0e2, 1.0e2, 0.02, 0.1],
+            controls: vec![0.05, 0.01],
+            constraints: self.tol.to_vec(),
+            params: vec![],
+            cost: self.cost_ref_lb,
+            time: self.time_ref_s,
+        }
+    }
+    fn constraint_names(&self) -> Vec<String> {
+        vec!["q_minus_q_target_psf".into(), "qdot_psf_s".into()]
+    }
+}

@@ -1,0 +1,331 @@
+//! Ascent legs 1 and 2 (issue 5): config validation and bad input through the
+//! `hsv` binary, the adjoint gradient check of the leg problem against finite
+//! differences (hsv-fdcheck), and the leg solves against the proof targets.
+//! Run with `cargo test -p hsv-cli --release --test legs` (add `-- --ignored`
+//! for the full leg-2 solve).
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use hsv_cli::config::LegConfig;
+use hsv_cli::legs;
+use hsv_tpbvp::{Method, Problem, Sweep, sweep_once};
+
+fn cases() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/cases")
+}
+
+fn hsv(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_hsv"))
+        .args(args)
+        .output()
+        .expect("run hsv")
+}
+
+const GOOD: &str = r#"
+leg = 1
+[target]
+v_target_ft_s = 2000.0
+[guess]
+against = "mach"
+breakpoints = [0.3, 0.9, 1.2, 2.0]
+alpha_deg = [12.0, 12.0, 12.0, 12.0]
+phi = [1.0, 1.0, 1.0, 0.6]
+q_track_psf = [300.0, 600.0, 800.0, 1000.0]
+track_time_constant_s = 5.0
+"#;
+
+/// Each bad input: one error line naming the file and the field, non-zero
+/// exit, nothing on stdout, no output file left behind.
+#[test]
+fn bad_inputs_fail_with_one_clear_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let cases: [(&str, String, &[&str]); 6] = [
+        (
+            "malformed",
+            "leg = 1\n[target\nv_target_ft_s = 2000.0\n".into(),
+            &[":2:"],
+        ),
+        (
+            "unknown",
+            format!("{GOOD}\n[solver]\nbogus_field = 3\n"),
+            &["bogus_field"],
+        ),
+        (
+            "range",
+            GOOD.replace("v_target_ft_s = 2000.0", "v_target_ft_s = 90000.0"),
+            &["target.v_target_ft_s", "90000", "[500, 26000]"],
+        ),
+        (
+            "nan_state",
+            format!(
+                "{GOOD}\n[initial_state]\nradius_ft = 20909723.0\nlongitude_deg = 280.0\nlatitude_deg = 28.5\nv_north_ft_s = nan\nv_east_ft_s = 0.0\nv_down_ft_s = 0.0\nmass_lb = 299000.0\n"
+            ),
+            &["initial_state.v_north_ft_s", "NaN"],
+        ),
+        (
+            "mass_range",
+            format!(
+                "{GOOD}\n[initial_state]\nradius_ft = 20909723.0\nlongitude_deg = 280.0\nlatitude_deg = 28.5\nv_north_ft_s = 445.0\nv_east_ft_s = 0.0\nv_down_ft_s = 0.0\nmass_lb = 1.0e7\n"
+            ),
+            &["initial_state.mass_lb"],
+        ),
+        (
+            "unreachable",
+            GOOD.replace("phi = [1.0, 1.0, 1.0, 0.6]", "phi = [0.0, 0.0, 0.0, 0.0]"),
+            &["unreachable"],
+        ),
+    ];
+    for (name, text, needles) in cases {
+        let cfg = dir.path().join(format!("{name}.toml"));
+        std::fs::write(&cfg, text).unwrap();
+        let out_mcap = dir.path().join(format!("{name}.mcap"));
+        let o = hsv(&[
+            "solve",
+            "--leg",
+            "1",
+            cfg.to_str().unwrap(),
+            "-o",
+            out_mcap.to_str().unwrap(),
+            "--json",
+        ]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "{name}: exit status 0");
+        assert!(o.stdout.is_empty(), "{name}: partial output on stdout");
+        assert_eq!(err.trim_end().lines().count(), 1, "{name}: {err}");
+        assert!(err.contains(&format!("{name}.toml")), "{name}: {err}");
+        for n in needles {
+            assert!(err.contains(n), "{name}: `{n}` not in {err}");
+        }
+        assert!(!out_mcap.exists(), "{name}: output file left behind");
+    }
+}
+
+#[test]
+fn shipped_configs_validate() {
+    for f in ["leg1.toml", "leg2.toml"] {
+        LegConfig::load(&cases().join(f)).unwrap();
+    }
+    let o = hsv(&[
+        "solve",
+        "--leg",
+        "2",
+        cases().join("leg1.toml").to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("field `leg`"));
+}
+
+fn forward(
+    p: &dyn Problem,
+    g: &hsv_tpbvp::Guess,
+    gains: &[f64],
+    method: Method,
+) -> (f64, Vec<f64>) {
+    let mut g = g.clone();
+    let mut s = Sweep::new(p);
+    s.forward(
+        p,
+        &mut g.controls,
+        &g.switches,
+        &g.params,
+        gains,
+        method,
+        1_000_000,
+    )
+    .unwrap();
+    (s.cost, s.psi.clone())
+}
+
+/// The node gradients of J and of both rows of Psi = (Q - Q_D, dQ/dt) from
+/// the backward sweep against central differences of forward sweeps (the
+/// cutoff moves with the perturbation). With the exact discrete adjoint the
+/// agreement is at the finite-difference noise level: the control dependence
+/// of dQ/dt is carried exactly by the lagged alpha / throttle states.
+#[test]
+fn adjoint_gradients_match_finite_differences() {
+    for leg in [1u32, 2] {
+        let mut cfg = LegConfig::load(&cases().join("leg1.toml")).unwrap();
+        if leg == 2 {
+            // leg 2 from a nearby explicit state (no leg-1 solve here)
+            cfg = LegConfig::parse(
+                &std::fs::read_to_string(cases().join("leg2.toml"))
+                    .unwrap()
+                    .replace(
+                        "[start]\nprevious_leg_config = \"leg1.toml\"",
+                        "[initial_state]\nradius_ft = 20953000.0\nlongitude_deg = 279.97\nlatitude_deg = 28.87\nv_north_ft_s = 1982.0\nv_east_ft_s = -165.0\nv_down_ft_s = -200.0\nmass_lb = 285500.0\nalpha_deg = 3.8\nphi = 0.5",
+                    )
+                    .replace("v_target_ft_s = 20000.0", "v_target_ft_s = 4000.0")
+                    .replace("intervals = 400", "intervals = 40"),
+                "leg2-short.toml",
+            )
+            .unwrap();
+        }
+        let s = legs::setup(cfg, &mut ()).unwrap();
+        let p = &s.problem;
+        let method = Method::Rk4Discrete { max_step: 1.0 };
+        let gains = vec![1.0; p.n_inequalities()];
+        let mut g = s.guess.clone();
+        let sw = sweep_once(p, &mut g, &gains, method).unwrap();
+        let nn = g.controls.n_nodes();
+        let m = 2;
+        // a smooth direction in both controls
+        let t_end = g.controls.node_time(nn - 1);
+        let du: Vec<f64> = (0..nn * m)
+            .map(|k| {
+                let t = g.controls.node_time(k / m) / t_end;
+                if k % m == 0 {
+                    0.02 * (3.0 * t).cos()
+                } else {
+                    0.003 * (1.0 + (5.0 * t).sin())
+                }
+            })
+            .collect();
+        let pred_j: f64 = sw.g_j.iter().zip(&du).map(|(a, b)| a * b).sum();
+        let pred_psi: Vec<f64> = (0..2)
+            .map(|c| {
+                (0..nn)
+                    .map(|k| {
+                        (0..m)
+                            .map(|i| sw.g_psi[(k * 2 + c) * m + i] * du[k * m + i])
+                            .sum::<f64>()
+                    })
+                    .sum()
+            })
+            .collect();
+        let fd = hsv_fdcheck::central_jacobian(
+            |e, out| {
+                let mut gg = g.clone();
+                for (v, d) in gg.controls.values_mut().iter_mut().zip(&du) {
+                    *v += e[0] * d;
+                }
+                let (j, psi) = forward(p, &gg, &gains, method);
+                out[0] = j;
+                out[1] = psi[0];
+                out[2] = psi[1];
+            },
+            &[0.0],
+            3,
+            1e-4,
+        );
+        let rel = |a: f64, b: f64| (a - b).abs() / b.abs().max(1e-9);
+        let (ej, eq, eqd) = (
+            rel(pred_j, fd[0]),
+            rel(pred_psi[0], fd[1]),
+            rel(pred_psi[1], fd[2]),
+        );
+        eprintln!(
+            "leg {leg}: dJ adjoint {pred_j:.6e} fd {:.6e} (rel {ej:.2e}); dQ {:.6e} vs {:.6e} ({eq:.2e}); d(dQ/dt) {:.6e} vs {:.6e} ({eqd:.2e})",
+            fd[0], pred_psi[0], fd[1], pred_psi[1], fd[2]
+        );
+        // measured at step 1e-4: leg 1 (shipped guess) 2.0e-7 / 2.8e-7 / 8.9e-8,
+        // leg 2 2.6e-9 / 1.1e-10 / 1.1e-7. On an earlier leg-1 guess whose path
+        // crossed more table kinks the dQ/dt row had a floor near 1e-4 (errors
+        // falling as h^2 from step 1e-2 to 1e-3, then flat): the trim iteration
+        // and the C1 tables enter dQ/dt through f. (The seed's state-only
+        // Psi_x corresponds to dropping the alpha and u_a columns of the
+        // dQ/dt row; that variant is not measured here.)
+        assert!(
+            ej < 1e-5 && eq < 1e-5 && eqd < 1e-5,
+            "leg {leg}: {ej:e} {eq:e} {eqd:e}"
+        );
+    }
+}
+
+fn check_leg1(sum: &legs::LegSummary) {
+    let t = |n: &str| sum.terminal.iter().find(|(k, _)| k == n).unwrap().1;
+    assert!(sum.converged, "leg 1 did not converge: {:?}", sum.failure);
+    assert!(t("q_minus_q_target_psf").abs() < 1.0, "{:?}", sum.terminal);
+    assert!(t("qdot_psf_s").abs() < 0.5, "{:?}", sum.terminal);
+    assert!(sum.q_max_psf <= 1005.0, "q max {}", sum.q_max_psf);
+    assert!(sum.propellant_lb > 5_000.0 && sum.propellant_lb < 30_000.0);
+}
+
+/// Leg 1 from the shipped config: converges (860 iterations, about 4 s on
+/// the 2-core development machine) to the proof targets.
+#[test]
+fn leg1_converges_to_the_targets() {
+    let cfg = LegConfig::load(&cases().join("leg1.toml")).unwrap();
+    let sum = legs::solve_config(cfg, &mut ()).unwrap();
+    eprintln!(
+        "leg 1: {} iterations, {:.1} lb, Q-Q_D {:?}, q max {:.3}",
+        sum.iterations, sum.propellant_lb, sum.terminal, sum.q_max_psf
+    );
+    check_leg1(&sum);
+}
+
+/// Leg 2 from the shipped config (leg 1 solved on the way): the proof
+/// targets. Slow: 3000 iterations, measured 331 s wall (164 s CPU, legs 1
+/// and 2) on the shared 2-core machine; see docs/LEGS.md.
+#[test]
+#[ignore]
+fn leg2_holds_q_to_20000_ft_s() {
+    let cfg = LegConfig::load(&cases().join("leg2.toml")).unwrap();
+    let sum = legs::solve_config(cfg, &mut ()).unwrap();
+    check_leg1(sum.previous.as_ref().unwrap());
+    let t = |n: &str| sum.terminal.iter().find(|(k, _)| k == n).unwrap().1;
+    eprintln!(
+        "leg 2: {} iterations, {:.1} s, {:.1} lb, {:?}, within 5 psf {:.4}",
+        sum.iterations, sum.wall_s, sum.propellant_lb, sum.terminal, sum.q_within_5psf_fraction
+    );
+    // The solver's first-order optimality measure does not reach
+    // tol_optimality on leg 2 within max_iterations (docs/LEGS.md, gaps), so
+    // `converged` is false; the proof targets below are checked as stated.
+    assert!(sum.failure.is_none(), "{:?}", sum.failure);
+    assert!(t("q_minus_q_target_psf").abs() < 1.0);
+    assert!(t("qdot_psf_s").abs() < 0.5);
+    assert!(sum.q_within_5psf_fraction >= 0.95);
+}
+
+/// `hsv solve --leg 1 -o OUT.mcap --json`: one JSON object with the
+/// documented keys, and the leg history (trajectory with derived channels,
+/// controls, costates, iterations, summary) in the MCAP file it names.
+#[test]
+fn leg1_json_and_mcap() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("leg1.mcap");
+    let o = hsv(&[
+        "solve",
+        "--leg",
+        "1",
+        cases().join("leg1.toml").to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    for k in [
+        "converged",
+        "iterations",
+        "wall_s",
+        "leg",
+        "propellant_lb",
+        "final_time_s",
+        "final_state",
+        "terminal",
+        "q_max_psf",
+        "q_within_5psf_fraction",
+        "switch_times_s",
+        "output",
+    ] {
+        assert!(v.get(k).is_some(), "missing {k}");
+    }
+    assert!(v["final_state"]["altitude_ft"].as_f64().unwrap() > 30_000.0);
+    assert_eq!(v["leg"], 1);
+    assert_eq!(v["output"].as_str().unwrap(), out.to_str().unwrap());
+    let h = hsv_cli::histories::read_mcap(&out).unwrap();
+    let q = h.channel("q_psf").unwrap();
+    assert_eq!(q.len(), h.time_s.len());
+    let qmax = q.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    assert!((qmax - v["q_max_psf"].as_f64().unwrap()).abs() < 1e-6);
+    for c in [
+        "mach",
+        "elevon_deg",
+        "thrust_lbf",
+        "alpha_command_rad",
+        "equivalence_ratio",
+    ] {
+        assert!(h.channel(c).is_some(), "missing channel {c}");
+    }
+}

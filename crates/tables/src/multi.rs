@@ -1,0 +1,258 @@
+//! [`MultiTable`]: several dependent variables on one grid with one set of
+//! options, evaluated together. The cell search and the per-axis basis
+//! weights are computed once per point and applied to every variable; the
+//! node records of all variables of one grid node are stored next to each
+//! other, so one cell's data is one contiguous block per corner.
+
+use crate::axis::Axis;
+use crate::error::{BuildFault, TableError};
+use crate::kernel::{self, Real};
+use crate::options::TableOptions;
+use crate::table::{AxisMask, Inner, Table};
+use std::sync::Arc;
+
+/// Several dependent variables sharing one N-D grid and one [`TableOptions`]
+/// (e.g. CL, CD and Cm on (Mach, alpha)), evaluated in one pass.
+///
+/// Each variable's value and gradient are **bit-identical** to those of the
+/// single-variable [`Table`] built from the same axes, values and options:
+/// the weights are shared, and each variable then goes through exactly the
+/// operations of [`Table::eval_grad`] on its own node records. Evaluation
+/// allocates nothing. `Send + Sync`; clones share the data (`Arc`).
+///
+/// ```
+/// use hsv_tables::{Axis, MultiTable, Scheme, Table, TableOptions};
+/// let axes = vec![
+///     Axis::new("mach", vec![1.0, 2.0, 3.0]).unwrap(),
+///     Axis::new("alpha_deg", vec![0.0, 4.0]).unwrap(),
+/// ];
+/// let cl = vec![0.0, 0.2, 0.0, 0.1, 0.0, 0.08];
+/// let cd = vec![0.02, 0.05, 0.03, 0.04, 0.03, 0.035];
+/// let opts = TableOptions::scheme(Scheme::TensorHermite);
+/// let vars = vec![("cl".to_string(), cl.clone()), ("cd".to_string(), cd)];
+/// let m = MultiTable::new("aero", axes.clone(), vars, opts).unwrap();
+/// let (mut v, mut g) = ([0.0; 2], [0.0; 4]); // g[var * ndim + axis]
+/// let mask = m.eval_grad(&[1.5, 2.0], &mut v, &mut g).unwrap();
+/// assert!(!mask.any());
+/// let t = Table::new("cl", axes, cl, opts).unwrap();
+/// let mut gt = [0.0; 2];
+/// assert_eq!(t.eval_grad(&[1.5, 2.0], &mut gt).unwrap().value, v[0]);
+/// assert_eq!(gt, [g[0], g[1]]);
+/// ```
+#[derive(Debug, Clone)]
+pub struct MultiTable {
+    inner: Arc<Inner>,
+    /// `f64`s per variable per node (the single-variable record length).
+    vrec: usize,
+    vars: Vec<String>,
+}
+
+impl MultiTable {
+    /// Build from axes and `(name, values)` pairs, each row-major with the
+    /// last axis fastest (as [`Table::new`]); every variable is validated
+    /// and its slopes computed as by [`Table::new`] with `opts`.
+    pub fn new(
+        name: &str,
+        axes: Vec<Axis>,
+        vars: Vec<(String, Vec<f64>)>,
+        opts: TableOptions,
+    ) -> Result<MultiTable, TableError> {
+        let mut tables = Vec::with_capacity(vars.len());
+        for (var, values) in vars {
+            tables.push(Table::new(&var, axes.clone(), values, opts)?);
+        }
+        MultiTable::from_tables(name, &tables)
+    }
+
+    /// Combine single-variable tables built on the same grid (axis names and
+    /// points equal) with the same options; variable `v` is `tables[v]`, named
+    /// as its table. The data are copied (interleaved node by node).
+    pub fn from_tables(name: &str, tables: &[Table]) -> Result<MultiTable, TableError> {
+        let err = |fault| TableError::Build {
+            table: name.to_string(),
+            fault,
+        };
+        let first = tables.first().ok_or_else(|| err(BuildFault::NoVariables))?;
+        for (i, t) in tables.iter().enumerate() {
+            if tables[..i].iter().any(|u| u.name() == t.name()) {
+                return Err(err(BuildFault::DuplicateVariable {
+                    name: t.name().to_string(),
+                }));
+            }
+            let what = if t.axes() != first.axes() {
+                Some("axes")
+            } else if t.options() != first.options() {
+                Some("options")
+            } else {
+                None
+            };
+            if let Some(what) = what {
+                return Err(err(BuildFault::NotShared {
+                    first: first.name().to_string(),
+                    var: t.name().to_string(),
+                    what,
+                }));
+            }
+        }
+        let f = first.inner();
+        let n = f.axes.len();
+        let nv = tables.len();
+        let vrec = f.rec;
+        let rec = vrec * nv;
+        let nodes: usize = f.axes.iter().map(Axis::len).product();
+        // 8 spare f64s to align the first record to 64 bytes (never resized).
+        let mut data = vec![0.0; nodes * rec + 8];
+        let start = ((64 - data.as_ptr() as usize % 64) % 64) / 8;
+        for (node, chunk) in data[start..start + nodes * rec]
+            .chunks_exact_mut(rec)
+            .enumerate()
+        {
+            for (t, dst) in tables.iter().zip(chunk.chunks_exact_mut(vrec)) {
+                let ti = t.inner();
+                dst.copy_from_slice(&ti.data[ti.start + node * vrec..][..vrec]);
+            }
+        }
+        let mut corner_off = [0usize; 64];
+        for (c, off) in corner_off.iter_mut().enumerate().take(1 << n) {
+            *off = (0..n)
+                .filter(|k| c & (1 << k) != 0)
+                .map(|k| f.node_stride[k])
+                .sum::<usize>()
+                * rec;
+        }
+        Ok(MultiTable {
+            inner: Arc::new(Inner {
+                name: name.to_string(),
+                axes: f.axes.clone(),
+                opts: f.opts,
+                rec,
+                data,
+                start,
+                node_stride: f.node_stride,
+                corner_off,
+            }),
+            vrec,
+            vars: tables.iter().map(|t| t.name().to_string()).collect(),
+        })
+    }
+
+    /// Name of the multi-variable table (used in error messages).
+    pub fn name(&self) -> &str {
+        &self.inner.name
+    }
+
+    /// Number of axes N.
+    pub fn ndim(&self) -> usize {
+        self.inner.axes.len()
+    }
+
+    /// Number of variables.
+    pub fn nvars(&self) -> usize {
+        self.vars.len()
+    }
+
+    /// Variable names, in evaluation order.
+    pub fn vars(&self) -> Vec<&str> {
+        self.vars.iter().map(String::as_str).collect()
+    }
+
+    /// The shared axes, in table order.
+    pub fn axes(&self) -> &[Axis] {
+        &self.inner.axes
+    }
+
+    /// The options shared by all variables.
+    pub fn options(&self) -> &TableOptions {
+        &self.inner.opts
+    }
+
+    /// The stored record of variable `var` at grid node `index` (same
+    /// layout as [`Table::node_record`]).
+    pub fn node_record(&self, var: usize, index: usize) -> Option<&[f64]> {
+        let nodes: usize = self.inner.axes.iter().map(Axis::len).product();
+        if var >= self.nvars() || index >= nodes {
+            return None;
+        }
+        let s = self.inner.start + index * self.inner.rec + var * self.vrec;
+        self.inner.data.get(s..s + self.vrec)
+    }
+
+    #[inline(always)]
+    fn check(&self, x: usize, values: usize, grads: Option<usize>) -> Result<(), TableError> {
+        let (nd, nv) = (self.ndim(), self.nvars());
+        let len = |what, expected, got| TableError::Length {
+            table: self.inner.name.clone(),
+            what,
+            expected,
+            got,
+        };
+        if x != nd {
+            return Err(len("point", nd, x));
+        }
+        if values < nv {
+            return Err(len("value buffer", nv, values));
+        }
+        match grads {
+            Some(g) if g < nv * nd => Err(len("gradient buffer", nv * nd, g)),
+            _ => Ok(()),
+        }
+    }
+
+    /// The values of all variables at `x` in `values[..nvars]`; returns the
+    /// axes that were out of range.
+    #[inline]
+    pub fn eval(&self, x: &[f64], values: &mut [f64]) -> Result<AxisMask, TableError> {
+        self.check(x.len(), values.len(), None)?;
+        let nv = self.nvars();
+        kernel::eval_multi::<f64, false>(&self.inner, self.vrec, x, &mut values[..nv], &mut [])
+    }
+
+    /// Values in `values[..nvars]` and gradients in `grads[v * ndim + k]`
+    /// (derivative of variable `v` along axis `k`), one cell search and one
+    /// set of weights for all variables; returns the axes that were out of
+    /// range. Same results, bit for bit, as [`Table::eval_grad`] per variable.
+    #[inline]
+    pub fn eval_grad(
+        &self,
+        x: &[f64],
+        values: &mut [f64],
+        grads: &mut [f64],
+    ) -> Result<AxisMask, TableError> {
+        self.check(x.len(), values.len(), Some(grads.len()))?;
+        let nv = self.nvars();
+        kernel::eval_multi::<f64, true>(&self.inner, self.vrec, x, &mut values[..nv], grads)
+    }
+
+    /// [`MultiTable::eval`] over any [`Real`] scalar (e.g. a num-dual number).
+    #[inline]
+    pub fn eval_generic<T: Real>(&self, x: &[T], values: &mut [T]) -> Result<AxisMask, TableError> {
+        self.check(x.len(), values.len(), None)?;
+        let nv = self.nvars();
+        kernel::eval_multi::<T, false>(&self.inner, self.vrec, x, &mut values[..nv], &mut [])
+    }
+
+    /// [`MultiTable::eval_grad`] over any [`Real`] scalar.
+    #[inline]
+    pub fn eval_grad_generic<T: Real>(
+        &self,
+        x: &[T],
+        values: &mut [T],
+        grads: &mut [T],
+    ) -> Result<AxisMask, TableError> {
+        self.check(x.len(), values.len(), Some(grads.len()))?;
+        let nv = self.nvars();
+        kernel::eval_multi::<T, true>(&self.inner, self.vrec, x, &mut values[..nv], grads)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn assert_send_sync<T: Send + Sync>() {}
+
+    #[test]
+    fn multi_table_is_send_sync() {
+        assert_send_sync::<MultiTable>();
+    }
+}
