@@ -192,7 +192,13 @@ impl InitialState {
 pub struct StartSection {
     /// Configuration of the previous leg, relative to this file: it is
     /// solved first and this leg starts from its end state.
-    pub previous_leg_config: String,
+    #[serde(default)]
+    pub previous_leg_config: Option<String>,
+    /// MCAP history written by the previous leg (`hsv solve --leg N-1 ... -o
+    /// FILE`), relative to this file: this leg starts from its last
+    /// trajectory sample (states including the flown alpha and throttle).
+    #[serde(default)]
+    pub previous_leg_mcap: Option<String>,
 }
 
 /// `[target]`.
@@ -281,6 +287,22 @@ pub struct ControlsSection {
     /// Largest equivalence ratio (penalised above) [-]; default the vehicle's `phi_max`.
     #[serde(default)]
     pub phi_max: Option<f64>,
+    /// Dynamic-pressure hold loop, proportional gain [deg of alpha per psf of
+    /// Q - Q_D] (0: off). With either gain non-zero the flown alpha command
+    /// is `u_alpha + k_p (Q - Q_D) + k_d dQ/dt` and the solver optimises the
+    /// feed-forward `u_alpha` (same optimum, better-conditioned iteration;
+    /// see docs/LEGS.md).
+    #[serde(default)]
+    pub q_hold_kp_deg_per_psf: f64,
+    /// Dynamic-pressure hold loop, rate gain [deg of alpha per psf/s of dQ/dt] (0: off).
+    #[serde(default)]
+    pub q_hold_kd_deg_per_psf_s: f64,
+    /// Lowest flown angle of attack [deg], penalised below (the inequality
+    /// penalty of Eq V.9 with the gain schedule of `[cost]`, per 0.1 deg).
+    /// Omit for no floor, or give the aero data's lowest alpha (the winged
+    /// cone's is -1 deg) to keep the solution inside the tables.
+    #[serde(default)]
+    pub alpha_min_deg: Option<f64>,
 }
 
 fn default_lag() -> f64 {
@@ -292,6 +314,9 @@ impl Default for ControlsSection {
         Self {
             lag_s: default_lag(),
             phi_max: None,
+            q_hold_kp_deg_per_psf: 0.0,
+            q_hold_kd_deg_per_psf_s: 0.0,
+            alpha_min_deg: None,
         }
     }
 }
@@ -363,6 +388,21 @@ pub struct SolverSection {
     /// Forward integration gives up beyond this time [s].
     #[serde(default = "default_tmax")]
     pub max_time_s: f64,
+    /// Reference size of the throttle control `u_a` [-] (scales the
+    /// steepest-descent weighting U and the trust radius, Eq V.49).
+    #[serde(default = "default_scale_ua")]
+    pub scale_throttle_control: f64,
+    /// Reference size of the alpha control [deg] (as above). Smaller values
+    /// make the iteration move alpha less against the throttle.
+    #[serde(default = "default_scale_alpha")]
+    pub scale_alpha_deg: f64,
+}
+
+fn default_scale_ua() -> f64 {
+    0.05
+}
+fn default_scale_alpha() -> f64 {
+    0.01f64.to_degrees()
 }
 
 fn default_integrator() -> String {
@@ -414,6 +454,8 @@ impl Default for SolverSection {
             quasi_newton: default_qn(),
             weighting: default_weighting(),
             max_time_s: default_tmax(),
+            scale_throttle_control: default_scale_ua(),
+            scale_alpha_deg: default_scale_alpha(),
         }
     }
 }
@@ -564,10 +606,19 @@ impl LegConfig {
                         .into(),
                 ));
             }
+            (_, None, Some(st))
+                if st.previous_leg_config.is_some() == st.previous_leg_mcap.is_some() =>
+            {
+                return Err(ck.invalid(
+                    "start",
+                    "give exactly one of previous_leg_config and previous_leg_mcap".into(),
+                ));
+            }
             (2, None, None) => {
                 return Err(ck.invalid(
                     "initial_state",
-                    "leg 2 needs [initial_state] or [start] previous_leg_config".into(),
+                    "leg 2 needs [initial_state] or [start] (previous_leg_config or previous_leg_mcap)"
+                        .into(),
                 ));
             }
             _ => {}
@@ -593,6 +644,21 @@ impl LegConfig {
         ck.positive("cost.q_excess_tol_psf", c.q_excess_tol_psf, 100.0)?;
         ck.range("cost.smoothing_lb_s", c.smoothing_lb_s, 0.0, 1e4)?;
         ck.range("controls.lag_s", self.controls.lag_s, 0.05, 60.0)?;
+        ck.range(
+            "controls.q_hold_kp_deg_per_psf",
+            self.controls.q_hold_kp_deg_per_psf,
+            0.0,
+            1.0,
+        )?;
+        if let Some(a) = self.controls.alpha_min_deg {
+            ck.range("controls.alpha_min_deg", a, -20.0, 20.0)?;
+        }
+        ck.range(
+            "controls.q_hold_kd_deg_per_psf_s",
+            self.controls.q_hold_kd_deg_per_psf_s,
+            0.0,
+            10.0,
+        )?;
         if let Some(p) = self.controls.phi_max {
             ck.positive("controls.phi_max", p, 10.0)?;
         }
@@ -665,6 +731,12 @@ impl LegConfig {
         ck.count("solver.quasi_newton", s.quasi_newton, 0, 200)?;
         ck.choice("solver.weighting", &s.weighting, &["identity", "min_h"])?;
         ck.positive("solver.max_time_s", s.max_time_s, 1e5)?;
+        ck.positive(
+            "solver.scale_throttle_control",
+            s.scale_throttle_control,
+            10.0,
+        )?;
+        ck.positive("solver.scale_alpha_deg", s.scale_alpha_deg, 30.0)?;
         if let Some(f) = &self.vehicle.file
             && f.trim().is_empty()
         {

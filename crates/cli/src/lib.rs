@@ -12,5 +12,6 @@ pub mod error;
 pub mod histories;
 pub mod legs;
 pub mod output;
+pub mod report;
 
 pub use error::CliError;

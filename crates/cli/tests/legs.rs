@@ -193,8 +193,13 @@ fn adjoint_gradients_match_finite_differences() {
                     .sum()
             })
             .collect();
-        let fd = hsv_fdcheck::central_jacobian(
-            |e, out| {
+        // Richardson differences (h = 1e-3 and 5e-4, error O(h^4)): with the
+        // Q-hold loop the Q response along `du` is small (-0.236 psf), and a
+        // plain central difference at h = 1e-4 sits at the noise floor of the
+        // forward sweep (trim residuals ~1e-13, so ~5e-10 psf in Q)
+        let mut fd = vec![0.0; 3];
+        hsv_fdcheck::jacobian(
+            &mut |e: &[f64], out: &mut [f64]| {
                 let mut gg = g.clone();
                 for (v, d) in gg.controls.values_mut().iter_mut().zip(&du) {
                     *v += e[0] * d;
@@ -205,8 +210,9 @@ fn adjoint_gradients_match_finite_differences() {
                 out[2] = psi[1];
             },
             &[0.0],
+            &[1e-3],
             3,
-            1e-4,
+            &mut fd,
         );
         let rel = |a: f64, b: f64| (a - b).abs() / b.abs().max(1e-9);
         let (ej, eq, eqd) = (
@@ -218,8 +224,10 @@ fn adjoint_gradients_match_finite_differences() {
             "leg {leg}: dJ adjoint {pred_j:.6e} fd {:.6e} (rel {ej:.2e}); dQ {:.6e} vs {:.6e} ({eq:.2e}); d(dQ/dt) {:.6e} vs {:.6e} ({eqd:.2e})",
             fd[0], pred_psi[0], fd[1], pred_psi[1], fd[2]
         );
-        // measured at step 1e-4: leg 1 (shipped guess) 2.0e-7 / 2.8e-7 / 8.9e-8,
-        // leg 2 2.6e-9 / 1.1e-10 / 1.1e-7. On an earlier leg-1 guess whose path
+        // measured (Richardson, h = 1e-3): leg 1 (shipped guess) 1.4e-8 / 1.3e-7 /
+        // 6.1e-8, leg 2 (Q-hold loop on) 1.8e-9 / 2.2e-6 / 9.7e-7; earlier,
+        // central differences at 1e-4 without the loop: leg 1 2.0e-7 / 2.8e-7
+        // / 8.9e-8, leg 2 2.6e-9 / 1.1e-10 / 1.1e-7. On an earlier leg-1 guess whose path
         // crossed more table kinks the dQ/dt row had a floor near 1e-4 (errors
         // falling as h^2 from step 1e-2 to 1e-3, then flat): the trim iteration
         // and the C1 tables enter dQ/dt through f. (The seed's state-only
@@ -254,11 +262,11 @@ fn leg1_converges_to_the_targets() {
     check_leg1(&sum);
 }
 
-/// Leg 2 from the shipped config (leg 1 solved on the way): the proof
-/// targets. Slow: 3000 iterations, measured 331 s wall (164 s CPU, legs 1
-/// and 2) on the shared 2-core machine; see docs/LEGS.md.
+/// Leg 2 from the shipped config (leg 1 solved on the way, both with their
+/// shipped settings): converges (tol_optimality 1e-4; about 200 iterations
+/// with the Q-hold loop) to the proof targets; see docs/LEGS.md for the
+/// measured times.
 #[test]
-#[ignore]
 fn leg2_holds_q_to_20000_ft_s() {
     let cfg = LegConfig::load(&cases().join("leg2.toml")).unwrap();
     let sum = legs::solve_config(cfg, &mut ()).unwrap();
@@ -268,10 +276,9 @@ fn leg2_holds_q_to_20000_ft_s() {
         "leg 2: {} iterations, {:.1} s, {:.1} lb, {:?}, within 5 psf {:.4}",
         sum.iterations, sum.wall_s, sum.propellant_lb, sum.terminal, sum.q_within_5psf_fraction
     );
-    // The solver's first-order optimality measure does not reach
-    // tol_optimality on leg 2 within max_iterations (docs/LEGS.md, gaps), so
-    // `converged` is false; the proof targets below are checked as stated.
     assert!(sum.failure.is_none(), "{:?}", sum.failure);
+    assert!(sum.converged, "leg 2 did not converge");
+    assert!(sum.optimality <= 1e-4);
     assert!(t("q_minus_q_target_psf").abs() < 1.0);
     assert!(t("qdot_psf_s").abs() < 0.5);
     assert!(sum.q_within_5psf_fraction >= 0.95);
@@ -328,4 +335,137 @@ fn leg1_json_and_mcap() {
     ] {
         assert!(h.channel(c).is_some(), "missing channel {c}");
     }
+    // leg 2 started from that file (`[start] previous_leg_mcap`): its initial
+    // state is the history's last trajectory sample, bit for bit
+    let leg2 = std::fs::read_to_string(cases().join("leg2.toml"))
+        .unwrap()
+        .replace(
+            "previous_leg_config = \"leg1.toml\"",
+            "previous_leg_mcap = \"leg1.mcap\"",
+        );
+    let cfg_path = dir.path().join("leg2.toml");
+    std::fs::write(&cfg_path, &leg2).unwrap();
+    let s = legs::setup(LegConfig::load(&cfg_path).unwrap(), &mut ()).unwrap();
+    assert!(s.previous.is_none());
+    let last = h.final_state();
+    for (i, name) in hsv_cli::legs::channels::STATES.iter().enumerate() {
+        let v = last.iter().find(|n| n.name == *name).unwrap().value;
+        assert_eq!(s.problem.x0[i].to_bits(), v.to_bits(), "{name}");
+    }
+    let alt = s.problem.x0[0] - s.problem.model.options.planet.r_ref_ft;
+    assert!((alt - v["final_state"]["altitude_ft"].as_f64().unwrap()).abs() < 1e-6);
+    // a missing or foreign file: one clear error naming the field
+    std::fs::write(&cfg_path, leg2.replace("leg1.mcap", "nope.mcap")).unwrap();
+    let e = legs::setup(LegConfig::load(&cfg_path).unwrap(), &mut ()).unwrap_err();
+    let msg = e.to_string();
+    assert!(
+        msg.contains("start.previous_leg_mcap") && msg.contains("nope.mcap"),
+        "{msg}"
+    );
+    assert!(!msg.contains('\n'));
+}
+
+/// The leg-2 problem's f_x and f_u with the dynamic-pressure hold loop on
+/// (`alpha_c = u_alpha + k_p (Q - Q_D) + k_d dQ/dt`, so row 7 of f_x carries
+/// the gradient of the loop term, which includes f_x itself through dQ/dt)
+/// and the alpha-floor inequality's c_x, against Richardson differences
+/// (hsv-fdcheck), at several states along the shipped leg-2 guess.
+#[test]
+fn q_hold_and_alpha_floor_jacobians_match_finite_differences() {
+    let text = std::fs::read_to_string(cases().join("leg2.toml"))
+        .unwrap()
+        .replace(
+            "[start]\nprevious_leg_config = \"leg1.toml\"",
+            "[initial_state]\nradius_ft = 20953000.0\nlongitude_deg = 279.97\nlatitude_deg = 28.87\nv_north_ft_s = 1982.0\nv_east_ft_s = -165.0\nv_down_ft_s = -200.0\nmass_lb = 285500.0\nalpha_deg = 3.8\nphi = 0.5",
+        )
+        .replace("v_target_ft_s = 20000.0", "v_target_ft_s = 6000.0")
+        .replace("intervals = 400", "intervals = 40");
+    let cfg = LegConfig::parse(&text, "leg2-short.toml").unwrap();
+    assert!(cfg.controls.q_hold_kp_deg_per_psf > 0.0 && cfg.controls.alpha_min_deg.is_some());
+    let s = legs::setup(cfg, &mut ()).unwrap();
+    let p = &s.problem;
+    assert!(p.q_hold_on());
+    let mut g = s.guess.clone();
+    let mut sweep = Sweep::new(p);
+    sweep
+        .forward(
+            p,
+            &mut g.controls,
+            &[],
+            &[],
+            &vec![1.0; p.n_inequalities()],
+            Method::Rk4Discrete { max_step: 1.0 },
+            1_000_000,
+        )
+        .unwrap();
+    let nb = sweep.n_boundaries();
+    let (n, m) = (9, 2);
+    let mut worst = 0.0f64;
+    let mut worst7 = 0.0f64;
+    for b in [1, nb / 3, 2 * nb / 3, nb - 2] {
+        let t = sweep.time(b);
+        let x = sweep.state(b).to_vec();
+        let mut u = vec![0.0; m];
+        g.controls.eval(t, &mut u);
+        let mut xu = x.clone();
+        xu.extend_from_slice(&u);
+        let mut fx = vec![0.0; n * n];
+        let mut fu = vec![0.0; n * m];
+        p.dynamics_jacobians(t, &x, &u, 0, &mut fx, &mut fu);
+        let mut analytic = vec![0.0; n * (n + m)];
+        for r in 0..n {
+            analytic[r * (n + m)..r * (n + m) + n].copy_from_slice(&fx[r * n..(r + 1) * n]);
+            analytic[r * (n + m) + n..(r + 1) * (n + m)].copy_from_slice(&fu[r * m..(r + 1) * m]);
+        }
+        let steps: Vec<f64> = p
+            .scales()
+            .states
+            .iter()
+            .chain(p.scales().controls.iter())
+            .map(|s| 1e-4 * s)
+            .collect();
+        let mut numeric = vec![0.0; n * (n + m)];
+        hsv_fdcheck::jacobian(
+            &mut |z: &[f64], out: &mut [f64]| p.dynamics(t, &z[..n], &z[n..], 0, out),
+            &xu,
+            &steps,
+            n,
+            &mut numeric,
+        );
+        let (e, i, j) = hsv_fdcheck::column_scaled_error(&analytic, &numeric, n, n + m, 1e-12);
+        // row 7 (the flown alpha, with the loop term) on its own: largest
+        // error over the row's largest entry
+        let row = |a: &[f64]| a[7 * (n + m)..8 * (n + m)].to_vec();
+        let (ra, rn) = (row(&analytic), row(&numeric));
+        let e7 = ra
+            .iter()
+            .zip(&rn)
+            .fold(0.0f64, |w, (a, b)| w.max((a - b).abs()))
+            / ra.iter().fold(0.0f64, |w, a| w.max(a.abs()));
+        eprintln!(
+            "t = {t:.1} s: f_x|f_u column-scaled error {e:.2e} at ({i}, {j}); Q-hold row {e7:.2e}"
+        );
+        worst = worst.max(e);
+        worst7 = worst7.max(e7);
+        // the alpha-floor inequality row
+        let ni = p.n_inequalities();
+        let mut cx = vec![0.0; ni * n];
+        let mut cu = vec![0.0; ni * m];
+        p.inequality_jacobians(t, &x, &u, 0, &mut cx, &mut cu);
+        let mut cn = vec![0.0; ni * n];
+        hsv_fdcheck::jacobian(
+            &mut |z: &[f64], out: &mut [f64]| p.inequalities(t, z, &u, 0, out),
+            &x,
+            &steps[..n],
+            ni,
+            &mut cn,
+        );
+        let (ec, _, _) = hsv_fdcheck::column_scaled_error(&cx, &cn, ni, n, 1e-12);
+        worst = worst.max(ec);
+    }
+    // measured: Q-hold row <= 1e-7; the 7-state rows (model7's own
+    // Jacobian, also checked against dual numbers in hsv-dynamics) up to
+    // 1.7e-6 column-scaled, in the small v_east column (table kinks)
+    assert!(worst7 < 1e-6, "Q-hold row error {worst7:e}");
+    assert!(worst < 1e-5, "worst column-scaled error {worst:e}");
 }

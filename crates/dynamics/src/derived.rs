@@ -9,7 +9,7 @@
 use crate::EvalContext;
 use crate::eom::{Scalar, dpart};
 use crate::forces::{air, forces_generic};
-use crate::model7::{Control7, ElevonMode, Model7, State7};
+use crate::model7::{Control7, ElevonMode, Eval7, Model7, State7};
 use crate::units::G0_FT_S2;
 use crate::vehicle_model::VehicleModel;
 
@@ -80,8 +80,20 @@ pub fn qdot7<V: VehicleModel>(
     u: &Control7,
     ctx: &mut EvalContext,
 ) -> (f64, [f64; 10]) {
-    let o = &model.options;
     let e = model.eval(x, u, ctx);
+    qdot7_of_eval(model, x, &e)
+}
+
+/// dQ/dt [psf/s] and its gradient with respect to `(x, u)` from an existing
+/// evaluation `e = model.eval(x, u)` (no further model evaluation):
+/// `dQ/dt = (1/2) rho'(h) r' V^2 + rho v . v'` (Eq V.116), differentiated
+/// through `f_x`, `f_u` of `e`.
+pub fn qdot7_of_eval<V: VehicleModel>(
+    model: &Model7<V>,
+    x: &State7,
+    e: &Eval7,
+) -> (f64, [f64; 10]) {
+    let o = &model.options;
     let at = o.atmosphere.eval(x[0] - o.planet.r_ref_ft);
     let (rho, d1, d2) = (at.density_slug_ft3, at.drho_dh, at.d2rho_dh2);
     let v = [x[3], x[4], x[5]];
@@ -89,7 +101,7 @@ pub fn qdot7<V: VehicleModel>(
     let vdot = [e.f[3], e.f[4], e.f[5]];
     let vvd = v[0] * vdot[0] + v[1] * vdot[1] + v[2] * vdot[2];
     let rdot = e.f[0];
-    let qd = 0.5 * d1 * rdot * vv + rho * vvd;
+    let qd = qdot7_of_rates(model, x, &e.f);
     let mut g = [0.0; 10];
     for (j, gj) in g.iter_mut().enumerate() {
         let col = |row: usize| {
@@ -113,6 +125,16 @@ pub fn qdot7<V: VehicleModel>(
             + rho * (vz_vd + v_vdz);
     }
     (qd, g)
+}
+
+/// dQ/dt [psf/s] from the state and its rates `f = dx/dt` (Eq V.116):
+/// `(1/2) rho'(h) r' V^2 + rho v . v'` (no gradient, no model evaluation).
+pub fn qdot7_of_rates<V: VehicleModel>(model: &Model7<V>, x: &State7, f: &State7) -> f64 {
+    let o = &model.options;
+    let at = o.atmosphere.eval(x[0] - o.planet.r_ref_ft);
+    let vv = x[3] * x[3] + x[4] * x[4] + x[5] * x[5];
+    let vvd = x[3] * f[3] + x[4] * f[4] + x[5] * f[5];
+    0.5 * at.drho_dh * f[0] * vv + at.density_slug_ft3 * vvd
 }
 
 /// Derived quantities at one point of a 7-state history.

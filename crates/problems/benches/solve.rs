@@ -21,6 +21,13 @@ fn bench_solves(c: &mut Criterion) {
         .warm_up_time(Duration::from_millis(300))
         .measurement_time(Duration::from_secs(2));
     for name in hsv_problems::NAMES {
+        if name.starts_with("shuttle-reentry-heating") {
+            // tens of seconds per solve: measured once by the shuttle_heating example instead
+            println!(
+                "{name}: skipped (run `cargo run --release -p hsv-problems --example shuttle_heating`)"
+            );
+            continue;
+        }
         let b: Box<dyn Benchmark> = by_name(name).unwrap();
         let opts = b.default_options();
         // one reference solve for the record (iterations, result)
@@ -55,6 +62,10 @@ fn bench_sweeps(c: &mut Criterion) {
         .warm_up_time(Duration::from_millis(300))
         .measurement_time(Duration::from_secs(1));
     for name in hsv_problems::NAMES {
+        if *name == "shuttle-reentry-heating" {
+            // its default guess runs a continuation of solves
+            continue;
+        }
         let b = by_name(name).unwrap();
         let method = b.default_options().method;
         let mut g = b.default_guess();

@@ -12,9 +12,12 @@
 //! | `orbit-raising` | r_f = 1.5252777 | fixed t_f = 3.32 (cutoff on t) |
 //! | `double-integrator-switch` | t_s = 0.3819660, 2.6180340 | fixed t_f = 3 |
 //! | `min-time-climb` | t_f ~= 324.0 s | time scaling, t_f a parameter of x0 |
+//! | `shuttle-reentry` | latitude 34.1412 deg, t_f 2008.59 s | cutoff v = 2,500 ft/s |
+//! | `shuttle-reentry-heating` | latitude 30.6255 deg, t_f 2198.67 s | cutoff v = 2,500 ft/s |
+//! | `shuttle-reentry-heating-penalty` | as above (penalty treatment) | cutoff v = 2,500 ft/s |
 //!
 //! Units: as each problem's statement (SI for the brachistochrone and the
-//! climb, canonical units for the others).
+//! climb, US customary (ft, s, slug) for the shuttle, canonical units for the others).
 
 #![allow(clippy::needless_range_loop)]
 
@@ -25,12 +28,14 @@ pub mod double_integrator;
 pub mod min_time_climb;
 pub mod orbit_raising;
 pub mod shuttle_reentry;
+pub mod shuttle_shooting;
 pub mod zermelo;
 
 pub use brachistochrone::Brachistochrone;
 pub use double_integrator::DoubleIntegratorSwitch;
 pub use min_time_climb::MinTimeClimb;
 pub use orbit_raising::OrbitRaising;
+pub use shuttle_reentry::ShuttleReentry;
 pub use zermelo::Zermelo;
 
 /// A benchmark: a problem with a documented default guess and a report.
@@ -59,6 +64,9 @@ pub const NAMES: &[&str] = &[
     "orbit-raising",
     "double-integrator-switch",
     "min-time-climb",
+    "shuttle-reentry",
+    "shuttle-reentry-heating",
+    "shuttle-reentry-heating-penalty",
 ];
 
 /// The benchmark called `name`, if any.
@@ -71,6 +79,15 @@ pub fn by_name(name: &str) -> Option<Box<dyn Benchmark>> {
         // the embedded data set is tested; a load failure is a build defect
         "min-time-climb" => Some(Box::new(
             MinTimeClimb::dymos().expect("embedded min-time-climb data"),
+        )),
+        "shuttle-reentry" => Some(Box::new(
+            ShuttleReentry::betts().expect("embedded shuttle data"),
+        )),
+        "shuttle-reentry-heating" => Some(Box::new(
+            ShuttleReentry::betts_heating_limited().expect("embedded shuttle data"),
+        )),
+        "shuttle-reentry-heating-penalty" => Some(Box::new(
+            ShuttleReentry::betts_heating_penalty().expect("embedded shuttle data"),
         )),
         _ => None,
     }

@@ -2,11 +2,42 @@
 //! (`hsv_dynamics::dickmanns`, aligned path: spherical, non-rotating, calm, unpowered,
 //! exponential atmosphere): maximize the final latitude, from h = 260,000 ft, v = 25,600 ft/s,
 //! gamma = -1 deg, psi = 90 deg to the cutoff v = 2,500 ft/s with h = 80,000 ft and gamma = -5 deg.
-//! Controls `(C_L, mu)`. Published optimum (Betts): t_f = 2008.59 s, latitude 34.1412 deg.
+//! Published optima (Betts): t_f = 2008.59 s, latitude 34.1412 deg; with the heating-rate limit
+//! `Qdot <= 70 BTU/ft^2/s`, t_f = 2198.67 s, latitude 30.6255 deg.
 //!
-//! Units: the model's (ft, s, slug, rad).
+//! # The heating limit (Dickmanns Eqs 76-85)
+//! `Qdot = 17700 sqrt(rho) (v/1e4)^3.07 q_a(alpha)` depends on the control: it is a
+//! control-dependent state constraint `C(x, C_L) = Qdot - 70 <= 0` of the seed's kind, first
+//! order. `q_a` (a cubic in alpha) is strictly decreasing for every alpha (its derivative
+//! `c1 + 2 c2 a + 3 c3 a^2` has a negative discriminant and `c1 < 0`) and `C_L` increases with
+//! alpha, so at every state the limit is exactly a lower bound `C_L >= C_L,b(x)` with
+//! `C(x, C_L,b(x)) = 0` (the seed's "C_L on the boundary from C = 0"). Two treatments
+//! ([`HeatingTreatment`]):
+//!
+//! * [`HeatingTreatment::Penalty`]: the solver's integral penalty `K max(0, C/70)^2` (Eq V.9)
+//!   with its gain schedule; controls `(C_L, mu)`. Slow: the gain must grow to ~1e6 and the
+//!   steepest descent crawls (about 75 s, 20,000 iterations, not converged).
+//! * [`HeatingTreatment::BoundaryArc`]: the bound is eliminated. The control is `(s, mu)` with
+//!   `C_L = C_L,f(x) + s^2` and `C_L,f = C_L,lo + w ln(1 + exp((C_L,b(x) - C_L,lo)/w))`, a
+//!   smooth maximum of the boundary value and `C_L,lo = C_L(alpha = 0)` with width `w = 0.02`
+//!   ([`ShuttleReentry::smoothing`], [`ShuttleReentry::alpha_floor_deg`]). Every control
+//!   history satisfies the limit; where the optimum rides the limit `s = 0` and `C_L =
+//!   C_L,b(x)`, the boundary arc, whose entry and exit are found by the iteration with no
+//!   switch times. The chain rule through `C_L,b(x)` puts `f_CL dC_L,b/dx` (with `dC_L,b/dx =
+//!   -C_x/C_CL`) into f_x, so the costates are the seed's boundary-arc adjoints `lambda_dot =
+//!   -(H_x + H_CL dC_L/dx)` (Eq 77) there; off the limit `H_CL = 0` at the optimum and the term
+//!   vanishes. The added bound alpha >= 0 deg is inactive (the smallest alpha on the solution is
+//!   16.4 deg); on the arcs `C_L,b - C_L,lo = a1 alpha >= 0.47`, so the smoothing moves the
+//!   boundary by less than `w e^(-0.47/w)` = 1e-12. (With `C_L,lo` at Betts' alpha bound of
+//!   -90 deg instead, s is larger off the limit, `dC_L/ds = 2 s` distorts the steepest-descent
+//!   metric and the same budget ends 0.08 deg short: measured 30.5434 against 30.6191 deg.)
+//!   Continuation on the limit from the unconstrained optimum ([`HEAT_CONTINUATION`]) gives the
+//!   starting guess; the gradient iteration still stops at its iteration limit, within 0.01 deg
+//!   of Betts, and the indirect refinement (`crate::shuttle_shooting`) converges from it.
+//!
+//! Units: the model's (ft, s, slug, rad); heating rate BTU/ft^2/s.
 
-use hsv_dynamics::dickmanns::{BettsShuttle, Control, NX, State};
+use hsv_dynamics::dickmanns::{BettsShuttle, Control, NX, State, iu};
 use hsv_tpbvp::{ControlHistory, Guess, Method, Problem, Scales, Solution, SolverOptions};
 
 use crate::Benchmark;
@@ -14,32 +45,345 @@ use crate::Benchmark;
 /// The heating inequality is `(Qdot - 70) / HEAT_SCALE <= 0` (dimensionless for the penalty).
 const HEAT_SCALE: f64 = 70.0;
 
+/// How the heating-rate limit enters the problem.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum HeatingTreatment {
+    /// No limit (Betts' unconstrained case); controls `(C_L, mu)`.
+    Off,
+    /// The solver's inequality penalty of Draper Eq V.9; controls `(C_L, mu)`.
+    Penalty,
+    /// The bound `C_L >= C_L,b(x)` eliminated (boundary arcs of Dickmanns Eqs 76-85);
+    /// controls `(s, mu)` with `C_L = C_L,f(x) + s^2` (module docs).
+    BoundaryArc,
+}
+
 /// The problem.
 #[derive(Debug, Clone)]
 pub struct ShuttleReentry {
     /// Constants and model.
     pub shuttle: BettsShuttle,
-    /// Impose the heating-rate limit (70 BTU/ft^2/s) as a path inequality (penalty, Eq V.9).
-    pub heating_limit: bool,
+    /// Treatment of the heating-rate limit (70 BTU/ft^2/s).
+    pub heating: HeatingTreatment,
+    /// Width `w` of the smooth maximum in `C_L,f` ([`HeatingTreatment::BoundaryArc`]).
+    pub smoothing: f64,
+    /// `alpha_lo` [deg] of `C_L,lo = C_L(alpha_lo)` in `C_L,f` ([`HeatingTreatment::BoundaryArc`]):
+    /// an added bound `alpha >= alpha_lo`, inactive at the optimum (module docs).
+    pub alpha_floor_deg: f64,
+    indirect_cache: std::cell::RefCell<Option<(u64, crate::shuttle_shooting::ShootingResult)>>,
 }
 
 impl ShuttleReentry {
-    /// From the embedded data set.
+    /// From the embedded data set, no heating limit.
     pub fn betts() -> Result<Self, hsv_dynamics::dickmanns::DickmannsError> {
         Ok(Self {
             shuttle: BettsShuttle::load()?,
-            heating_limit: false,
+            heating: HeatingTreatment::Off,
+            smoothing: 0.02,
+            alpha_floor_deg: 0.0,
+            indirect_cache: Default::default(),
         })
     }
-    /// With the heating-rate limit (published optimum 30.6255 deg, t_f 2198.67 s).
+    /// With the heating-rate limit as boundary arcs (published optimum 30.6255 deg,
+    /// t_f 2198.67 s).
     pub fn betts_heating_limited() -> Result<Self, hsv_dynamics::dickmanns::DickmannsError> {
         Ok(Self {
-            heating_limit: true,
+            heating: HeatingTreatment::BoundaryArc,
             ..Self::betts()?
         })
     }
-    fn ctl(u: &[f64]) -> Control {
-        Control::from([u[0], u[1], 0.0, 0.0, 0.0])
+    /// With the heating-rate limit as the solver's penalty (Eq V.9).
+    pub fn betts_heating_penalty() -> Result<Self, hsv_dynamics::dickmanns::DickmannsError> {
+        Ok(Self {
+            heating: HeatingTreatment::Penalty,
+            ..Self::betts()?
+        })
+    }
+
+    /// The same problem with another heating-rate limit [BTU/ft^2/s] (for continuation).
+    pub fn with_heat_limit(mut self, limit: f64) -> Self {
+        if let hsv_dynamics::dickmanns::Constraint::Heating(h) = &mut self.shuttle.heating {
+            h.limit = limit;
+        }
+        self
+    }
+
+    /// `C_L,lo`: the lift coefficient at Betts' lowest angle of attack.
+    fn cl_lo(&self) -> f64 {
+        self.shuttle.cl_of_alpha_deg(self.alpha_floor_deg)
+    }
+
+    /// The heating boundary `C_L,b(x)` (`Qdot(x, C_L,b) = limit`) and `dC_L,b/dx`, searched
+    /// over `[C_L,lo - 40 w, ...)`; below that range the returned value is the range's lower
+    /// end with a zero gradient (the smooth maximum ignores it to 4e-18 relative).
+    pub fn boundary_cl(&self, x: &State) -> (f64, State) {
+        let w = self.smoothing;
+        let lo = self.cl_lo() - 40.0 * w;
+        let model = &self.shuttle.model;
+        let c = &self.shuttle.heating;
+        if c.value(model, x, lo) <= 0.0 {
+            return (lo, State::zeros());
+        }
+        // q_a decreases without bound: widen until the limit is met.
+        let mut hi = self
+            .shuttle
+            .cl_of_alpha_deg(self.shuttle.alpha_bounds_deg[1]);
+        for _ in 0..60 {
+            if c.value(model, x, hi) <= 0.0 {
+                break;
+            }
+            hi += hi - lo;
+        }
+        c.boundary_cl_between(model, x, lo, hi)
+            .unwrap_or((lo, State::zeros()))
+    }
+
+    /// `C_L,f(x)`, the smooth maximum of `C_L,b(x)` and `C_L,lo`, and its state gradient.
+    pub fn floor_cl(&self, x: &State) -> (f64, State) {
+        let w = self.smoothing;
+        let lo = self.cl_lo();
+        let (cb, gb) = self.boundary_cl(x);
+        let z = (cb - lo) / w;
+        let sp = if z > 35.0 { z } else { z.exp().ln_1p() };
+        let sig = 1.0 / (1.0 + (-z).exp());
+        (lo + w * sp, gb * sig)
+    }
+
+    /// The lift coefficient of solver control `u` at state `x`, with `dC_L/dx` and
+    /// `dC_L/du_0`.
+    pub fn lift(&self, x: &State, u0: f64) -> (f64, State, f64) {
+        match self.heating {
+            HeatingTreatment::BoundaryArc => {
+                let (cf, gf) = self.floor_cl(x);
+                (cf + u0 * u0, gf, 2.0 * u0)
+            }
+            _ => (u0, State::zeros(), 1.0),
+        }
+    }
+
+    /// The lift coefficient of solver control `u` at state `x` (slices as the solver's).
+    pub fn lift_coefficient(&self, x: &[f64], u: &[f64]) -> f64 {
+        self.lift(&State::from_column_slice(x), u[0]).0
+    }
+
+    /// Angle of attack [deg] of solver control `u` at state `x`.
+    pub fn alpha_deg(&self, x: &[f64], u: &[f64]) -> f64 {
+        let [a0, a1] = self.shuttle.cl_alpha;
+        (self.lift_coefficient(x, u) - a0) / a1
+    }
+
+    /// Heating rate [BTU/ft^2/s] of solver control `u` at state `x`.
+    pub fn heat_rate(&self, x: &[f64], u: &[f64]) -> f64 {
+        let xs = State::from_column_slice(x);
+        let cl = self.lift(&xs, u[0]).0;
+        self.shuttle.heating.value(&self.shuttle.model, &xs, cl) + self.heat_limit()
+    }
+
+    /// The heating-rate limit [BTU/ft^2/s].
+    pub fn heat_limit(&self) -> f64 {
+        match self.shuttle.heating {
+            hsv_dynamics::dickmanns::Constraint::Heating(h) => h.limit,
+            hsv_dynamics::dickmanns::Constraint::NormalAcceleration { .. } => f64::INFINITY,
+        }
+    }
+
+    /// Largest heating rate [BTU/ft^2/s] over a solution's grid.
+    pub fn max_heat_rate(&self, sol: &Solution) -> f64 {
+        (0..sol.times.len())
+            .map(|b| {
+                self.heat_rate(
+                    &sol.states[b * NX..(b + 1) * NX],
+                    &sol.control_values[b * 2..(b + 1) * 2],
+                )
+            })
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
+
+    /// The solver control `(u_0, mu)` giving lift coefficient `cl` at state `x` (for guesses
+    /// and warm starts): `u_0 = C_L`, or for boundary arcs `s = sqrt(max(C_L - C_L,f, s_min^2))`.
+    pub fn control_of_lift(&self, x: &State, cl: f64, s_min: f64) -> f64 {
+        match self.heating {
+            HeatingTreatment::BoundaryArc => {
+                let (cf, _) = self.floor_cl(x);
+                (cl - cf).max(s_min * s_min).sqrt()
+            }
+            _ => cl,
+        }
+    }
+
+    /// Map a solution of another treatment (same `(C_L, mu)` meaning after
+    /// [`ShuttleReentry::lift_coefficient`]) onto this one's controls, node by node, from
+    /// the solution's states at the node times (linear interpolation of the grid).
+    pub fn warm_start(&self, from: &ShuttleReentry, sol: &Solution, s_min: f64) -> Guess {
+        let mut c = sol.controls.clone();
+        let mut x = [0.0; NX];
+        for k in 0..c.n_nodes() {
+            let t = c.node_time(k).min(*sol.times.last().unwrap_or(&0.0));
+            interpolate_state(sol, t, &mut x);
+            let xs = State::from_column_slice(&x);
+            let u = c.node_mut(k);
+            let cl = from.lift(&xs, u[0]).0;
+            u[0] = self.control_of_lift(&xs, cl, s_min);
+        }
+        Guess {
+            controls: c,
+            switches: vec![],
+            params: vec![],
+        }
+    }
+
+    /// Continuation on the heating limit for [`HeatingTreatment::BoundaryArc`]: the
+    /// unconstrained problem from its default guess on the coarse mesh, then each limit of
+    /// [`HEAT_CONTINUATION`] above this problem's own from the previous solution
+    /// ([`ShuttleReentry::warm_start`]), `iterations` each; returns the warm start for this
+    /// problem's limit. A step-control failure keeps that step's best iterate.
+    pub fn heating_continuation(
+        &self,
+        iterations: usize,
+    ) -> Result<Continuation, hsv_tpbvp::SolveError> {
+        let start = std::time::Instant::now();
+        let run = |p: &ShuttleReentry, g: Guess, opts: &SolverOptions| match hsv_tpbvp::solve(
+            p,
+            g,
+            opts,
+            &mut (),
+        ) {
+            Ok(s) => Ok(s),
+            Err(hsv_tpbvp::SolveError::StepFailure { best, .. }) => Ok(*best),
+            Err(e) => Err(e),
+        };
+        let p0 = Self {
+            heating: HeatingTreatment::Off,
+            ..self.clone()
+        };
+        let mut o0 = p0.default_options();
+        o0.refinements = 0;
+        let s0 = run(&p0, p0.default_guess(), &o0)?;
+        let mut steps = vec![(f64::INFINITY, (-s0.cost).to_degrees(), s0.iterations)];
+        let mut total = s0.iterations;
+        let mut prev = (p0, s0);
+        let own = self.heat_limit();
+        for &lim in HEAT_CONTINUATION.iter().filter(|l| **l > own) {
+            let p = Self {
+                heating: HeatingTreatment::BoundaryArc,
+                ..self.clone()
+            }
+            .with_heat_limit(lim);
+            let g = p.warm_start(&prev.0, &prev.1, 0.05);
+            let mut o = p.default_options();
+            o.refinements = 0;
+            o.max_iterations = iterations;
+            let s = run(&p, g, &o)?;
+            steps.push((lim, (-s.cost).to_degrees(), s.iterations));
+            total += s.iterations;
+            prev = (p, s);
+        }
+        Ok(Continuation {
+            guess: self.warm_start(&prev.0, &prev.1, 0.05),
+            steps,
+            iterations: total,
+            wall_s: start.elapsed().as_secs_f64(),
+        })
+    }
+
+    /// The documented fallback guess of the boundary-arc treatment: alpha = max(20 deg, the
+    /// heating boundary + 0.01 in C_L), bank -1.2 rad, integrated once (RK4, 1 s) and expressed
+    /// in s at the node times.
+    fn simple_boundary_guess(&self) -> Guess {
+        let cl = self.shuttle.cl_of_alpha_deg(20.0);
+        let mut controls = ControlHistory::uniform(2, 2000.0, 40, |_, u| {
+            u[0] = cl;
+            u[1] = -1.2;
+        });
+        let law = |x: &State| [self.control_of_lift(x, cl, 0.1), -1.2];
+        let mut x = [0.0; NX];
+        self.initial_state(&[], &mut x);
+        let mut xs = State::from(x);
+        let (h, mut t) = (1.0, 0.0);
+        let mut k = 0;
+        let f = |x: &State| {
+            let u = law(x);
+            let mut d = [0.0; NX];
+            self.dynamics(0.0, x.as_slice(), &u, 0, &mut d);
+            State::from(d)
+        };
+        while k < controls.n_nodes() {
+            if t >= controls.node_time(k) - 1e-9 || self.cutoff(t, xs.as_slice()) >= 0.0 {
+                let u = law(&xs);
+                controls.node_mut(k).copy_from_slice(&u);
+                k += 1;
+                continue;
+            }
+            let k1 = f(&xs);
+            let k2 = f(&(xs + k1 * (0.5 * h)));
+            let k3 = f(&(xs + k2 * (0.5 * h)));
+            let k4 = f(&(xs + k3 * h));
+            xs += (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0);
+            t += h;
+        }
+        Guess {
+            controls,
+            switches: vec![],
+            params: vec![],
+        }
+    }
+
+    /// The shooting refinement of a solution (cached by the solution's cost bits, since the
+    /// report asks for it more than once).
+    pub fn indirect(&self, sol: &Solution) -> crate::shuttle_shooting::ShootingResult {
+        let key = sol.cost.to_bits();
+        if let Some((k, r)) = self.indirect_cache.borrow().as_ref()
+            && *k == key
+        {
+            return r.clone();
+        }
+        let r = crate::shuttle_shooting::refine(self, sol, &Default::default());
+        *self.indirect_cache.borrow_mut() = Some((key, r.clone()));
+        r
+    }
+
+    fn ctl(&self, x: &State, u: &[f64]) -> Control {
+        Control::from([self.lift(x, u[0]).0, u[1], 0.0, 0.0, 0.0])
+    }
+}
+
+/// Heating limits [BTU/ft^2/s] of the continuation from the unconstrained optimum (whose
+/// largest heating rate is 167.3) towards the 70 BTU/ft^2/s limit: jumping further at once
+/// gives a warm start that does not integrate to the cutoff (measured: 167 -> 110 fails).
+pub const HEAT_CONTINUATION: [f64; 5] = [150.0, 120.0, 100.0, 85.0, 75.0];
+
+/// Iterations per continuation step (the steps stop at this limit, not at the tolerances).
+pub const CONTINUATION_ITERATIONS: usize = 300;
+
+/// Iterations of the final solve at the problem's own limit ([`Benchmark::default_options`]):
+/// it stops at this limit too (measured: the optimality measure falls by about 10x per 1,000
+/// iterations there); the shooting refinement (`crate::shuttle_shooting`) converges from it.
+pub const FINAL_ITERATIONS: usize = 3000;
+
+/// A continuation on the heating limit (boundary-arc treatment).
+#[derive(Debug, Clone)]
+pub struct Continuation {
+    /// The warm start for the problem's own limit.
+    pub guess: Guess,
+    /// `(limit [BTU/ft^2/s], theta_f [deg], iterations)` of each solve (the first is the
+    /// unconstrained one, limit infinite).
+    pub steps: Vec<(f64, f64, usize)>,
+    /// Iterations over all steps.
+    pub iterations: usize,
+    /// Wall time over all steps [s].
+    pub wall_s: f64,
+}
+
+/// The state at time `t` by linear interpolation of a solution's grid.
+fn interpolate_state(sol: &Solution, t: f64, x: &mut [f64]) {
+    let n = x.len();
+    let ts = &sol.times;
+    let b = ts
+        .partition_point(|v| *v <= t)
+        .clamp(1, ts.len().max(2) - 1);
+    let (t0, t1) = (ts[b - 1], ts[b]);
+    let a = if t1 > t0 { (t - t0) / (t1 - t0) } else { 0.0 };
+    for i in 0..n {
+        x[i] = sol.states[(b - 1) * n + i] * (1.0 - a) + sol.states[b * n + i] * a;
     }
 }
 
@@ -67,7 +411,7 @@ impl Problem for ShuttleReentry {
     }
     fn dynamics(&self, _t: f64, x: &[f64], u: &[f64], _phase: usize, f: &mut [f64]) {
         let xs = State::from_column_slice(x);
-        f.copy_from_slice(self.shuttle.model.rhs(&xs, &Self::ctl(u)).as_slice());
+        f.copy_from_slice(self.shuttle.model.rhs(&xs, &self.ctl(&xs, u)).as_slice());
     }
     fn dynamics_jacobians(
         &self,
@@ -79,13 +423,16 @@ impl Problem for ShuttleReentry {
         fu: &mut [f64],
     ) {
         let xs = State::from_column_slice(x);
-        let e = self.shuttle.model.eval(&xs, &Self::ctl(u));
+        let (cl, dcl_dx, dcl_du) = self.lift(&xs, u[0]);
+        let c = Control::from([cl, u[1], 0.0, 0.0, 0.0]);
+        let e = self.shuttle.model.eval(&xs, &c);
         for i in 0..NX {
+            let f_cl = e.fu[(i, iu::CL)];
             for j in 0..NX {
-                fx[i * NX + j] = e.fx[(i, j)];
+                fx[i * NX + j] = e.fx[(i, j)] + f_cl * dcl_dx[j];
             }
-            fu[i * 2] = e.fu[(i, 0)];
-            fu[i * 2 + 1] = e.fu[(i, 1)];
+            fu[i * 2] = f_cl * dcl_du;
+            fu[i * 2 + 1] = e.fu[(i, iu::MU)];
         }
     }
     fn terminal_cost(&self, _t: f64, x: &[f64]) -> f64 {
@@ -126,18 +473,28 @@ impl Problem for ShuttleReentry {
     ) -> bool {
         let xs = State::from_column_slice(x);
         let ls = State::from_column_slice(l);
-        let g = self.shuttle.model.gradient_terms(&xs, &Self::ctl(u), &ls);
-        h[0] = g.huu[(0, 0)];
-        h[1] = g.huu[(0, 1)];
-        h[2] = g.huu[(1, 0)];
-        h[3] = g.huu[(1, 1)];
+        let g = self
+            .shuttle
+            .model
+            .gradient_terms(&xs, &self.ctl(&xs, u), &ls);
+        // d/du0 of C_L: 1, or 2 s with d2 C_L/ds2 = 2 (boundary arcs)
+        let (_, _, d1) = self.lift(&xs, u[0]);
+        let d2 = if self.heating == HeatingTreatment::BoundaryArc {
+            2.0
+        } else {
+            0.0
+        };
+        h[0] = g.huu[(iu::CL, iu::CL)] * d1 * d1 + g.hu[iu::CL] * d2;
+        h[1] = g.huu[(iu::CL, iu::MU)] * d1;
+        h[2] = g.huu[(iu::MU, iu::CL)] * d1;
+        h[3] = g.huu[(iu::MU, iu::MU)];
         true
     }
     fn n_inequalities(&self) -> usize {
-        usize::from(self.heating_limit)
+        usize::from(self.heating == HeatingTreatment::Penalty)
     }
     fn inequalities(&self, _t: f64, x: &[f64], u: &[f64], _phase: usize, c: &mut [f64]) {
-        if self.heating_limit {
+        if self.heating == HeatingTreatment::Penalty {
             let xs = State::from_column_slice(x);
             c[0] = self.shuttle.heating.value(&self.shuttle.model, &xs, u[0]) / HEAT_SCALE;
         }
@@ -151,7 +508,7 @@ impl Problem for ShuttleReentry {
         cx: &mut [f64],
         cu: &mut [f64],
     ) {
-        if self.heating_limit {
+        if self.heating == HeatingTreatment::Penalty {
             let xs = State::from_column_slice(x);
             let (_, gx, gcl) = self
                 .shuttle
@@ -184,35 +541,70 @@ impl Problem for ShuttleReentry {
 
 impl Benchmark for ShuttleReentry {
     fn name(&self) -> &'static str {
-        if self.heating_limit {
-            "shuttle-reentry-heating"
-        } else {
-            "shuttle-reentry"
+        match self.heating {
+            HeatingTreatment::Off => "shuttle-reentry",
+            HeatingTreatment::BoundaryArc => "shuttle-reentry-heating",
+            HeatingTreatment::Penalty => "shuttle-reentry-heating-penalty",
         }
     }
     fn default_guess(&self) -> Guess {
-        let cl = self.shuttle.cl_of_alpha_deg(20.0);
-        Guess {
-            controls: ControlHistory::uniform(2, 2000.0, 40, |_, u| {
-                u[0] = cl;
-                u[1] = -1.2;
-            }),
-            switches: vec![],
-            params: vec![],
+        match self.heating {
+            HeatingTreatment::BoundaryArc => self
+                .heating_continuation(CONTINUATION_ITERATIONS)
+                .map(|c| c.guess)
+                .unwrap_or_else(|_| self.simple_boundary_guess()),
+            _ => {
+                let cl = self.shuttle.cl_of_alpha_deg(20.0);
+                Guess {
+                    controls: ControlHistory::uniform(2, 2000.0, 40, |_, u| {
+                        u[0] = cl;
+                        u[1] = -1.2;
+                    }),
+                    switches: vec![],
+                    params: vec![],
+                }
+            }
         }
     }
     fn guess_description(&self) -> &'static str {
-        "alpha = 20 deg, bank = -1.2 rad throughout; 40 intervals over 2000 s, refined twice"
+        match self.heating {
+            HeatingTreatment::BoundaryArc => {
+                "continuation on the heating limit: the unconstrained problem from alpha = 20 deg, bank = -1.2 rad (40 intervals over 2000 s), then limits 150, 120, 100, 85, 75 BTU/ft^2/s, 300 iterations each, each warm-started from the previous solution (coarse 50 s mesh)"
+            }
+            _ => {
+                "alpha = 20 deg, bank = -1.2 rad throughout; 40 intervals over 2000 s, refined twice"
+            }
+        }
     }
     fn default_options(&self) -> SolverOptions {
-        SolverOptions {
-            method: Method::Rk4 { max_step: 5.0 },
-            refinements: 2,
-            ..SolverOptions::default()
+        match self.heating {
+            HeatingTreatment::BoundaryArc => SolverOptions {
+                method: Method::Rk4 { max_step: 5.0 },
+                max_iterations: FINAL_ITERATIONS,
+                ..SolverOptions::default()
+            },
+            _ => SolverOptions {
+                method: Method::Rk4 { max_step: 5.0 },
+                refinements: 2,
+                ..SolverOptions::default()
+            },
         }
     }
     fn objective(&self, sol: &Solution) -> Vec<(&'static str, f64)> {
-        vec![("theta_f_deg", (-sol.cost).to_degrees())]
+        let mut o = vec![("theta_f_deg", (-sol.cost).to_degrees())];
+        if self.heating != HeatingTreatment::Off {
+            o.push(("heat_rate_max_btu_ft2_s", self.max_heat_rate(sol)));
+            o.push(("heat_rate_limit_btu_ft2_s", self.heat_limit()));
+        }
+        if self.heating == HeatingTreatment::BoundaryArc {
+            let r = self.indirect(sol);
+            o.push(("indirect_converged", f64::from(u8::from(r.converged))));
+            o.push(("indirect_theta_f_deg", r.theta_f_deg));
+            o.push(("indirect_t_f_s", r.t_f_s));
+            o.push(("indirect_heat_rate_max_btu_ft2_s", r.heat_rate_max));
+            o.push(("indirect_newton_iterations", r.iterations as f64));
+        }
+        o
     }
 }
 
@@ -240,16 +632,66 @@ mod tests {
         }
     }
 
-    /// Slow (about 75 s on the 2-core machine: 20,000 steepest-descent iterations) and it ends
-    /// at the iteration limit, not at the tolerances: run with `--ignored`. Last measured:
-    /// theta_f = 30.6324 deg (Betts 30.6255), t_f = 2200.05 s (Betts 2198.67).
+    /// The heating-limited case, boundary-arc treatment, as `hsv solve --problem
+    /// shuttle-reentry-heating` runs it: continuation on the limit (default guess), the final
+    /// gradient solve (3000 iterations, stops at the iteration limit), then the indirect
+    /// multiple-shooting refinement. Slow: 44-74 s of wall time on the shared 2-core machine
+    /// (measured 05:40-06:05 UTC at load averages 9-13; about 15 s of CPU); run with `--ignored`.
+    #[test]
+    #[ignore = "44-74 s (continuation + 3000 iterations + shooting); run with --ignored"]
+    fn shuttle_heating_limited_boundary_arc_matches_betts() {
+        let p = ShuttleReentry::betts_heating_limited().unwrap();
+        let t0 = std::time::Instant::now();
+        let guess = p.default_guess();
+        let t_guess = t0.elapsed().as_secs_f64();
+        let s = hsv_tpbvp::solve(&p, guess, &p.default_options(), &mut ()).unwrap();
+        let th = (-s.cost).to_degrees();
+        let qmax = p.max_heat_rate(&s);
+        let r = p.indirect(&s);
+        println!(
+            "continuation {t_guess:.1} s; gradient: converged {} iterations {} theta_f {th:.6} deg t_f {:.3} s qmax {qmax:.4} psi {:?} wall {:.1} s",
+            s.converged, s.iterations, s.final_time, s.constraints, s.wall_s
+        );
+        println!("indirect: {r:?}");
+        let amin = (0..s.times.len())
+            .map(|b| {
+                p.alpha_deg(
+                    &s.states[b * NX..(b + 1) * NX],
+                    &s.control_values[b * 2..b * 2 + 2],
+                )
+            })
+            .fold(f64::INFINITY, f64::min);
+        println!(
+            "total {:.1} s; smallest alpha {amin:.3} deg",
+            t0.elapsed().as_secs_f64()
+        );
+        // the gradient solution: within 0.05 deg, the limit held exactly by construction
+        assert!((th - 30.6255).abs() < 0.05, "{th}");
+        assert!(qmax <= 70.0 * (1.0 + 1e-9) && qmax > 69.9, "{qmax}");
+        // the refinement converges, agrees, and meets Betts' latitude and final time
+        assert!(r.converged, "{r:?}");
+        assert!((r.theta_f_deg - th).abs() < 0.05);
+        assert!((r.theta_f_deg - 30.6255).abs() < 0.005, "{}", r.theta_f_deg);
+        assert!((r.t_f_s - 2198.67).abs() < 0.5, "{}", r.t_f_s);
+        assert!(r.heat_rate_max <= 70.0 * (1.0 + 1e-9) && r.heat_rate_max > 69.99);
+        assert!(
+            r.psi[0].abs() < 1e-3 && r.psi[1].abs() < 1e-9,
+            "{:?}",
+            r.psi
+        );
+    }
+
+    /// The penalty treatment (Eq V.9) for comparison. Slow (about 75 s on the 2-core machine:
+    /// 20,000 steepest-descent iterations) and it ends at the iteration limit, not at the
+    /// tolerances: run with `--ignored`. Last measured: theta_f = 30.6324 deg (Betts 30.6255),
+    /// t_f = 2200.05 s (Betts 2198.67).
     #[test]
     #[ignore = "about 75 s and stops at the iteration limit; run with --ignored"]
-    fn shuttle_max_crossrange_with_heating_limit_matches_betts() {
+    fn shuttle_heating_limited_penalty_near_betts() {
         // warm start from the unconstrained optimum
         let p0 = ShuttleReentry::betts().unwrap();
         let s0 = hsv_tpbvp::solve(&p0, p0.default_guess(), &p0.default_options(), &mut ()).unwrap();
-        let p = ShuttleReentry::betts_heating_limited().unwrap();
+        let p = ShuttleReentry::betts_heating_penalty().unwrap();
         let mut opts = p.default_options();
         opts.refinements = 0;
         opts.max_iterations = 20000;
@@ -269,8 +711,13 @@ mod tests {
             Ok(s) => {
                 let th = (-s.cost).to_degrees();
                 println!(
-                    "shuttle heating: converged {} iterations {} theta_f {th:.4} deg t_f {:.2} s psi {:?}",
-                    s.converged, s.iterations, s.final_time, s.constraints
+                    "shuttle heating (penalty): converged {} iterations {} theta_f {th:.4} deg t_f {:.2} s qmax {:.3} psi {:?} wall {:.1} s",
+                    s.converged,
+                    s.iterations,
+                    s.final_time,
+                    p.max_heat_rate(&s),
+                    s.constraints,
+                    s.wall_s
                 );
                 assert!((th - 30.6255).abs() < 0.05, "{th}");
             }

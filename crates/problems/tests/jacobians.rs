@@ -247,3 +247,75 @@ fn min_time_climb_jacobians_match_fd_and_duals() {
         );
     }
 }
+
+/// The shuttle's boundary-arc controls `(s, mu)`, `C_L = C_L,f(x) + s^2` with the heating
+/// boundary `C_L,b(x)` from a root solve: f_x (with the chain term f_CL dC_L,f/dx), f_u and
+/// H_uu against central differences of the problem's own right-hand side, on and off the limit.
+#[test]
+fn shuttle_boundary_arc_jacobians_match_fd() {
+    use hsv_problems::shuttle_reentry::ShuttleReentry;
+    let p = ShuttleReentry::betts_heating_limited().unwrap();
+    let st = |h: f64, v: f64, g: f64, psi: f64, th: f64| {
+        p.shuttle
+            .state(h, 0.3, th, v, g.to_radians(), psi.to_radians())
+            .as_slice()
+            .to_vec()
+    };
+    // (state, s): on the limit at entry speed, near it, and far below it at low speed
+    let pts = [
+        (st(200_000.0, 22_000.0, -0.5, 80.0, 0.1), 0.05),
+        (st(230_000.0, 24_000.0, -1.0, 85.0, 0.05), 0.4),
+        (st(150_000.0, 12_000.0, -2.0, 40.0, 0.4), 1.2),
+        (st(90_000.0, 3_000.0, -5.0, 10.0, 0.5), 1.7),
+    ];
+    for (x, s) in pts {
+        let u = [s, -0.6];
+        let mut fx = vec![0.0; 49];
+        let mut fu = vec![0.0; 14];
+        p.dynamics_jacobians(0.0, &x, &u, 0, &mut fx, &mut fu);
+        // Richardson (O(h^4)): the smooth maximum in C_L,f has curvature 1/(4 w) in C_L
+        let hx: Vec<f64> = x.iter().map(|v| 1e-5 * v.abs().max(1.0)).collect();
+        let mut fd_x = vec![0.0; 49];
+        hsv_fdcheck::jacobian(
+            &mut |xx: &[f64], o: &mut [f64]| p.dynamics(0.0, xx, &u, 0, o),
+            &x,
+            &hx,
+            7,
+            &mut fd_x,
+        );
+        let fd_u = fd_jacobian(|uu, o| p.dynamics(0.0, &x, uu, 0, o), &u, 7, 1e-6);
+        // column-scaled error beyond the round-off floor of the differences (the h/16 stencil
+        // of the extrapolation sees the f64 round-off of f: 16 * 100 eps |f| / h_j absolute)
+        let mut f0 = [0.0; 7];
+        p.dynamics(0.0, &x, &u, 0, &mut f0);
+        let fmax = f0.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let mut ex = 0.0f64;
+        for j in 0..7 {
+            let col = (0..7).fold(0.0f64, |m, i| m.max(fd_x[i * 7 + j].abs()));
+            let noise = 1600.0 * f64::EPSILON * fmax / hx[j];
+            for i in 0..7 {
+                let e = (fx[i * 7 + j] - fd_x[i * 7 + j]).abs();
+                ex = ex.max((e - noise).max(0.0) / col.max(1e-300));
+            }
+        }
+        let eu = max_rel_error(&fu, &fd_u, 1e-6);
+        eprintln!("shuttle boundary arc at s = {s}: f_x err {ex:e} f_u err {eu:e}");
+        assert!(ex < 1e-7 && eu < 1e-6, "{ex:e} {eu:e}\n{fx:?}\n{fd_x:?}");
+        // H_uu = d/du (lambda^T f_u), differentiated numerically
+        let lam = [0.3, -2.0, 1e-5, 4e-3, -1.0, 0.0, 0.0];
+        let mut huu = [0.0; 4];
+        p.hamiltonian_uu(0.0, &x, &u, 0, &lam, &mut huu);
+        let hu = |uu: &[f64], o: &mut [f64]| {
+            let mut fu = vec![0.0; 14];
+            let mut fx = vec![0.0; 49];
+            p.dynamics_jacobians(0.0, &x, uu, 0, &mut fx, &mut fu);
+            for c in 0..2 {
+                o[c] = (0..7).map(|i| lam[i] * fu[i * 2 + c]).sum();
+            }
+        };
+        let fd_h = fd_jacobian(hu, &u, 2, 1e-6);
+        let eh = max_rel_error(&huu, &fd_h, 1e-6);
+        eprintln!("  H_uu err {eh:e}");
+        assert!(eh < 1e-6, "{huu:?} vs {fd_h:?}");
+    }
+}

@@ -90,3 +90,29 @@ fn min_time_climb_time() {
         "the guess is far from the optimum"
     );
 }
+
+/// An observer that asks to stop (Ctrl-C in the front ends) ends the solve
+/// cleanly after that iteration, returning the current iterate marked
+/// `interrupted`, identical to the same solve limited to that many iterations.
+#[test]
+fn observer_stop_returns_the_current_iterate() {
+    struct StopAt(usize, usize);
+    impl hsv_tpbvp::Observer for StopAt {
+        fn on_iteration(&mut self, r: &hsv_tpbvp::IterationRecord) {
+            self.1 = r.iteration;
+        }
+        fn stop_requested(&mut self) -> bool {
+            self.1 >= self.0
+        }
+    }
+    let b = Brachistochrone::default();
+    let mut obs = StopAt(5, 0);
+    let sol = solve(&b, b.default_guess(), &b.default_options(), &mut obs).expect("solve");
+    assert!(sol.interrupted && !sol.converged);
+    assert_eq!(sol.iterations, 5);
+    let mut opts = b.default_options();
+    opts.max_iterations = 5;
+    let capped = solve(&b, b.default_guess(), &opts, &mut ()).expect("solve");
+    assert!(!capped.interrupted);
+    assert_eq!(capped.cost.to_bits(), sol.cost.to_bits());
+}

@@ -9,9 +9,17 @@
 //!   in SI or US units.
 //! * [`vehicle::PyVehicle`] (`hsv.Vehicle`): vehicle data, the 7- and 9-state models with
 //!   their analytic Jacobians and the elevon trim, over batches of states and controls.
+//! * [`solve`] (`hsv.solve`, `hsv.solve_problem`): ascent legs and the benchmark problems
+//!   through the `hsv_cli` pipeline of `hsv solve`, with progress callbacks and Ctrl-C.
+//! * [`history`] (`hsv.read_mcap`, `hsv.Result`): histories as numpy arrays, read with the
+//!   `hsv_cli` MCAP reader.
 //!
-//! Errors: Rust errors become `ValueError` (bad input; `OSError` for unreadable files)
-//! carrying the Rust message ([`errors`]). Units are those of the wrapped crates (US customary
+//! The `hsv.Result` class and the argument handling of `hsv.solve` live in Python
+//! (`python/hsv/_result.py`) over the private functions registered here.
+//!
+//! Errors: Rust errors become `ValueError` (bad input; `OSError` for unreadable files;
+//! `hsv.ConfigError` and `hsv.HistoryError` are `ValueError`s, `hsv.SolveError` a
+//! `RuntimeError`) carrying the Rust message ([`errors`]). Units are those of the wrapped crates (US customary
 //! in `hsv_dynamics`; `hsv.atmosphere` converts to SI on request).
 //!
 //! Build and install with `pip install ./crates/py` (maturin backend); the extension module
@@ -20,6 +28,8 @@
 mod arrays;
 mod atmosphere;
 mod errors;
+mod history;
+mod solve;
 mod table;
 mod vehicle;
 
@@ -33,6 +43,17 @@ fn _hsv(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<table::PyTable>()?;
     m.add_class::<vehicle::PyVehicle>()?;
     m.add_function(wrap_pyfunction!(atmosphere::atmosphere, m)?)?;
+    m.add_function(wrap_pyfunction!(solve::solve_leg, m)?)?;
+    m.add_function(wrap_pyfunction!(solve::solve_problem, m)?)?;
+    m.add_function(wrap_pyfunction!(solve::problem_names, m)?)?;
+    m.add_function(wrap_pyfunction!(history::read_mcap, m)?)?;
+    m.add("ConfigError", py.get_type::<errors::ConfigError>())?;
+    m.add("SolveError", py.get_type::<errors::SolveError>())?;
+    m.add("HistoryError", py.get_type::<errors::HistoryError>())?;
+    m.add(
+        "InterruptedWarning",
+        py.get_type::<errors::InterruptedWarning>(),
+    )?;
     m.add(
         "OutOfRangeWarning",
         py.get_type::<errors::OutOfRangeWarning>(),

@@ -17,7 +17,9 @@ STUB = REPO / "crates" / "py" / "python" / "hsv" / "__init__.pyi"
 
 def public_callables():
     yield "atmosphere", hsv.atmosphere
-    for cls in (hsv.Table, hsv.Vehicle):
+    for name in ("solve", "solve_problem", "read_mcap"):
+        yield name, getattr(hsv, name)
+    for cls in (hsv.Table, hsv.Vehicle, hsv.Result):
         yield cls.__name__, cls
         for name, obj in vars(cls).items():
             if not name.startswith("__") or name == "__call__":
@@ -39,6 +41,20 @@ def test_help_atmosphere_is_useful():
         assert word in text, word
 
 
+def test_help_solve_is_useful():
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        help(hsv.solve)
+    text = buf.getvalue()
+    sig = str(inspect.signature(hsv.solve))
+    assert sig.startswith("(config") and all(f"{a}:" in sig for a in ("leg", "progress", "output")), sig
+    for word in ("hsv solve --leg N", "TOML text", "progress(iteration, cost, violation, optimality, wall_s)",
+                 "0.2 s", "Ctrl-C", "interrupted", "InterruptedWarning", "ConfigError", "SolveError", "GIL"):
+        assert word in text, word
+    for fn in (hsv.solve_problem, hsv.read_mcap):
+        assert "hsv solve" in fn.__doc__
+
+
 def test_signatures_visible():
     assert str(inspect.signature(hsv.Table)) == (
         "(axes, values, scheme='draper', slopes='draper', extrapolate='clamp', names=None, name='table')"
@@ -50,12 +66,14 @@ def test_signatures_visible():
 def test_stubs_match_the_module():
     tree = ast.parse(STUB.read_text())
     top = {n.name for n in tree.body if isinstance(n, (ast.ClassDef, ast.FunctionDef))}
+    top |= {n.target.id for n in tree.body if isinstance(n, ast.AnnAssign)}
     runtime = set(hsv.__all__) - {"__version__"}
     assert runtime <= top, runtime - top
     for node in tree.body:
-        if isinstance(node, ast.ClassDef) and node.name in ("Table", "Vehicle"):
+        if isinstance(node, ast.ClassDef) and node.name in ("Table", "Vehicle", "Result"):
             cls = getattr(hsv, node.name)
-            stubbed = {n.name for n in node.body if isinstance(n, ast.FunctionDef)} - {"__new__"}
+            stubbed = {n.name for n in node.body if isinstance(n, ast.FunctionDef)
+                       and (not n.name.startswith("__") or n.name == "__call__")}
             actual = {n for n in vars(cls) if not n.startswith("__") or n == "__call__"}
             assert stubbed == actual, (node.name, stubbed ^ actual)
     assert (STUB.parent / "py.typed").exists()

@@ -1,6 +1,8 @@
 """The MCAP histories written by `hsv solve --problem NAME -o OUT.mcap` read back with the PyPI
 `mcap` package (the reader Foxglove's Python tooling uses): every topic, every message, JSON
-schemas, zstd chunks, log_time = simulation time in ns (docs/MCAP.md).
+schemas, zstd chunks, log_time = simulation time in ns (docs/MCAP.md). `hsv.read_mcap` (the
+toolkit's Rust reader) returns exactly what the `mcap` package reads, for the benchmark problems
+and for a leg-1 history.
 
 The `hsv` binary comes from the HSV_BIN environment variable (scripts/test sets it after the
 cargo build), else from the cargo target directory; the test is skipped only if no binary exists.
@@ -13,9 +15,11 @@ import subprocess
 from pathlib import Path
 
 import pytest
+import numpy as np
 from mcap.reader import make_reader
 
-from conftest import REPO
+import hsv
+from conftest import DATA, REPO
 
 TOPICS = ["/trajectory", "/controls", "/costates", "/solver/iterations", "/summary"]
 
@@ -42,8 +46,9 @@ pytestmark = pytest.mark.skipif(
 
 
 def solve_to_mcap(problem, path):
+    what = ["--leg", "1", str(DATA / "cases" / "leg1.toml")] if problem == "leg1" else ["--problem", problem]
     run = subprocess.run(
-        [HSV, "solve", "--problem", problem, "-o", str(path)],
+        [HSV, "solve", *what, "-o", str(path)],
         capture_output=True,
         text=True,
         timeout=120,
@@ -149,3 +154,39 @@ def test_switch_times_and_phases(tmp_path):
             assert m["phase"] == 0 and m["u"] == 1.0
         elif m["time_s"] > t2:
             assert m["phase"] == 2 and m["u"] == -1.0
+
+
+def as_float(v):
+    return np.nan if v is None else float(v)
+
+
+@pytest.mark.parametrize("problem", ["brachistochrone", "double-integrator-switch", "orbit-raising", "leg1"])
+def test_hsv_read_mcap_equals_the_mcap_package(tmp_path, problem):
+    """Every sampled field, every iteration field and the summary message, value for value."""
+    path = tmp_path / "out.mcap"
+    solve_to_mcap(problem, path)
+    _, topics = read_all(path)
+    r = hsv.read_mcap(path)
+
+    (_, _, s, _), = topics["/summary"]
+    assert r.mcap_summary == s
+    assert r.summary == s["extra"]["solve_summary"]
+    assert r.summary["output"] == str(path)
+    assert r.channels == {g: s["channels"][g] for g in ["states", "derived", "controls", "costates"]}
+
+    seen = {"time_s", "phase"}
+    for topic in ["/trajectory", "/controls", "/costates"]:
+        msgs = [m[2] for m in sorted(topics[topic], key=lambda m: m[1])]
+        np.testing.assert_array_equal(r["time_s"], [m["time_s"] for m in msgs])
+        np.testing.assert_array_equal(r["phase"], [m["phase"] for m in msgs])
+        for name in msgs[0]:
+            if name in ("time_s", "phase"):
+                continue
+            np.testing.assert_array_equal(r[name], [as_float(m[name]) for m in msgs], err_msg=f"{topic} {name}")
+            seen.add(name)
+    assert seen == set(r.histories)
+
+    its = [m[2] for m in sorted(topics["/solver/iterations"], key=lambda m: m[1])]
+    assert set(r.iterations) == set(its[0])
+    for field, values in r.iterations.items():
+        np.testing.assert_array_equal(values, [as_float(m[field]) for m in its], err_msg=field)

@@ -2,7 +2,7 @@
 """Time scipy's RegularGridInterpolator (cubic and pchip) on the grids and
 points of crates/tables/benches/tables.rs (same formulas), batched.
 
-    python3 crates/tables/benches/compare_scipy.py [--points N] [--repeat R]
+    python3 crates/tables/benches/compare_scipy.py [--points N] [--repeat R] [--dims 3 ...] [--no-pchip]
 
 Prints ns per point for the value and, where scipy supports it (`nu=`, the
 spline methods), the value plus the N first derivatives (N+1 calls).
@@ -54,13 +54,15 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--points", type=int, default=100_000)
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--dims", type=int, nargs="+", default=[1, 2, 3, 4])
+    ap.add_argument("--no-pchip", action="store_true")
     args = ap.parse_args()
     import scipy
 
     print(f"scipy {scipy.__version__}, numpy {np.__version__}; best of {args.repeat}; ns per point")
     print("| dims | spacing | method | points | value | value+gradient |")
     print("| --- | --- | --- | --- | --- | --- |")
-    for nd in (1, 2, 3, 4):
+    for nd in args.dims:
         n = SIZES[nd]
         for uniform in (True, False):
             grids = [grid_points(n, uniform) for _ in range(nd)]
@@ -68,7 +70,7 @@ def main():
             vals = f(mesh)
             # fewer points in 4-D cubic: scipy's cubic solves per call
             count = args.points if nd < 4 else max(args.points // 10, 1000)
-            for method in ("cubic", "pchip"):
+            for method in ("cubic",) if args.no_pchip else ("cubic", "pchip"):
                 # scipy's N-D pchip is ~1e5 times slower per point; time fewer
                 npts = count if (method == "cubic" or nd == 1) else min(count, 300)
                 xi = points(nd, npts)

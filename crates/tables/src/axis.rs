@@ -23,6 +23,8 @@ pub struct Axis {
     buckets: Vec<u32>,
     /// `buckets.len() / (hi - lo)`.
     bucket_scale: f64,
+    /// Index of the last cell, `len - 2`, as `f64` (for the uniform lookup).
+    last_f: f64,
 }
 
 impl Axis {
@@ -66,7 +68,10 @@ impl Axis {
         let lo = points[0];
         let hi = points[n - 1];
         let h = (hi - lo) / (n - 1) as f64;
-        let uniform = h > 0.0
+        // (the O(1) lookups convert through i32: longer axes use bisection)
+        let short = 4 * (n - 1) < i32::MAX as usize;
+        let uniform = short
+            && h > 0.0
             && points
                 .iter()
                 .enumerate()
@@ -77,7 +82,7 @@ impl Axis {
             None
         };
         let inv_steps = points.windows(2).map(|w| 1.0 / (w[1] - w[0])).collect();
-        let (buckets, bucket_scale) = if inv_h.is_none() && n <= u32::MAX as usize {
+        let (buckets, bucket_scale) = if inv_h.is_none() && short {
             let nb = 4 * (n - 1);
             let scale = nb as f64 / (hi - lo);
             let mut b = Vec::with_capacity(nb);
@@ -104,6 +109,7 @@ impl Axis {
             inv_steps,
             buckets,
             bucket_scale,
+            last_f: (n - 2) as f64,
         })
     }
 
@@ -115,11 +121,6 @@ impl Axis {
     /// The breakpoints, strictly increasing.
     pub fn points(&self) -> &[f64] {
         &self.points
-    }
-
-    /// `1 / (points[i+1] - points[i])` of every cell (precomputed).
-    pub(crate) fn inv_steps(&self) -> &[f64] {
-        &self.inv_steps
     }
 
     /// Number of breakpoints (at least 2).
@@ -148,6 +149,29 @@ impl Axis {
         self.inv_h.is_some()
     }
 
+    /// The cell of `x` (hinted or not) with its end nodes and `1 / width`:
+    /// `(i, p[i], p[i+1], 1 / (p[i+1] - p[i]))`, the kernels' hot path.
+    #[inline(always)]
+    pub(crate) fn locate(&self, x: f64, hint: Option<usize>) -> (usize, f64, f64, f64) {
+        let i = match hint {
+            Some(h) => self.cell_hinted(x, h),
+            None => self.cell(x),
+        };
+        debug_assert!(i + 1 < self.points.len());
+        // SAFETY: `cell` and `cell_hinted` return a cell index in
+        // `0..=len-2` on every path (clamped, scanned below `last`, or a
+        // partition point of `p[1..=len-2]`), and `points` has `len`
+        // entries, `inv_steps` `len - 1`.
+        unsafe {
+            (
+                i,
+                *self.points.get_unchecked(i),
+                *self.points.get_unchecked(i + 1),
+                *self.inv_steps.get_unchecked(i),
+            )
+        }
+    }
+
     /// Index `i` of the cell `[p[i], p[i+1]]` holding `x`, in `0..len-1`.
     /// `x` below the axis gives 0, above gives the last cell; a node `p[i]`
     /// (except the last) belongs to cell `i`. O(1) on uniform axes; on
@@ -161,32 +185,48 @@ impl Axis {
             Some(inv_h) => {
                 // Clamped in floating point first (NaN gives 0), so the
                 // conversion needs no saturation fix-ups.
-                let f = ((x - p[0]) * inv_h).max(0.0).min(last as f64);
-                // (through i32: a cheaper conversion; axes are far shorter than 2^31)
-                let mut i = f as i32 as usize;
+                // `max` and `min` return the non-NaN operand, so `f` is a
+                // finite number in [0, last] for every x (NaN gives 0).
+                let f = ((x - p[0]) * inv_h).max(0.0).min(self.last_f);
+                // SAFETY: `f` is finite and in [0, last], last < 2^31 (an
+                // axis that long would not fit in memory as a table).
+                let mut i = unsafe { f.to_int_unchecked::<i32>() } as usize;
+                debug_assert!(i <= last);
                 // One-step fix-up makes the result exact despite rounding.
-                if i > 0 && x < p[i] {
-                    i -= 1;
-                } else if i < last && x >= p[i + 1] {
-                    i += 1;
+                // SAFETY: i <= last = len - 2, so i and i + 1 index `p`.
+                unsafe {
+                    if i > 0 && x < *p.get_unchecked(i) {
+                        i -= 1;
+                    } else if i < last && x >= *p.get_unchecked(i + 1) {
+                        i += 1;
+                    }
                 }
                 i
             }
             None if !self.buckets.is_empty() => {
                 let nb = self.buckets.len();
+                // finite and in [0, nb - 1] for every x (NaN gives 0)
                 let f = ((x - p[0]) * self.bucket_scale)
                     .max(0.0)
                     .min((nb - 1) as f64);
                 // A bucket's start cell may be one too high only through
                 // rounding of its left end: step back, then scan forward.
-                let mut i = self.buckets[f as i32 as usize] as usize;
-                if i > 0 && x < p[i] {
-                    i -= 1;
+                // SAFETY: `f` is finite and in [0, nb - 1] (nb < 2^31 for
+                // any table that fits in memory), so the bucket index is in
+                // range; bucket entries are cells (<= last) and the scan
+                // stays at or below `last`, so `p[i]` and `p[i + 1]` exist.
+                unsafe {
+                    let b = f.to_int_unchecked::<i32>() as usize;
+                    let mut i = *self.buckets.get_unchecked(b) as usize;
+                    debug_assert!(i <= last);
+                    if i > 0 && x < *p.get_unchecked(i) {
+                        i -= 1;
+                    }
+                    while i < last && x >= *p.get_unchecked(i + 1) {
+                        i += 1;
+                    }
+                    i
                 }
-                while i < last && x >= p[i + 1] {
-                    i += 1;
-                }
-                i
             }
             None => p[1..=last].partition_point(|&v| v <= x),
         }

@@ -16,6 +16,9 @@ use crate::table::{AxisMask, Inner};
 use crate::{MAX_DIMS, TableError};
 use num_dual::{DualNum, DualStruct};
 
+#[cfg(target_arch = "x86_64")]
+mod avx2;
+
 /// Scalar types the kernels run on: `f64` and the num-dual numbers over
 /// `f64` (`Dual64`, `DualVec64<N>`, `HyperDual64`, ...).
 pub trait Real: DualNum<Primitive = f64> + DualStruct<Real = f64> + Copy {}
@@ -74,7 +77,6 @@ fn axis_weights<T: Real, const S: u8>(
     hint: Option<usize>,
 ) -> Result<(usize, Weights<T>, bool), TableError> {
     let ax = &inner.axes[k];
-    let p = ax.points();
     let xr = xk.re();
     if xr.is_nan() {
         return Err(TableError::NanCoordinate {
@@ -82,11 +84,7 @@ fn axis_weights<T: Real, const S: u8>(
             axis: ax.name().to_string(),
         });
     }
-    let i = match hint {
-        Some(h) => ax.cell_hinted(xr, h),
-        None => ax.cell(xr),
-    };
-    let (x0, x1) = (p[i], p[i + 1]);
+    let (i, x0, x1, inv_h) = ax.locate(xr, hint);
     let below = xr < x0;
     let above = xr > x1;
     let mode = if below || above {
@@ -109,7 +107,6 @@ fn axis_weights<T: Real, const S: u8>(
     let hermite = S != LINEAR;
     let uses_linear = S != TENSOR;
     let h = x1 - x0;
-    let inv_h = ax.inv_steps()[i];
     let one = T::one();
     let z = T::zero();
     let w = match mode {
@@ -212,11 +209,56 @@ fn contract<T: Real>(src: &[T], dst: &mut [T], len: usize, w: &[T; 4]) {
     }
 }
 
+/// The weights of axis `a` laid out over the lanes of a 4 x 4 block row
+/// with corner `c` along `a` (lanes = derivative masks, `a` in bit 1).
+#[inline(always)]
+fn lanes_a<T: Real>(w: &[T; 4], c: usize) -> [T; 4] {
+    [w[c], w[c], w[c + 2], w[c + 2]]
+}
+
+/// The weights of axis `b` over the lanes of a block row with corner `c`
+/// along `b` (`b` in lane bit 0).
+#[inline(always)]
+fn lanes_b<T: Real>(w: &[T; 4], c: usize) -> [T; 4] {
+    [w[c], w[c + 2], w[c], w[c + 2]]
+}
+
+#[inline(always)]
+fn mul_add4<T: Real>(x: &[T], a: &[T; 4], y: &[T], b: &[T; 4]) -> [T; 4] {
+    std::array::from_fn(|l| x[l] * a[l] + y[l] * b[l])
+}
+
+/// Contract the two corner rows along axis `a` of a 4 x 4 block (rows =
+/// corners over the last two axes `a`, `b`, `a` in bit 0; lanes =
+/// derivative masks, `a` in bit 1) with `a`'s lane weights `wa0`, `wa1`
+/// (corner 0, corner 1): one 4-lane partial sum per corner along `b`.
+#[inline(always)]
+fn fold_a<T: Real>(x: &[T], wa0: &[T; 4], wa1: &[T; 4]) -> [[T; 4]; 2] {
+    let x = &x[..16];
+    [
+        mul_add4(&x[0..4], wa0, &x[4..8], wa1),
+        mul_add4(&x[8..12], wa0, &x[12..16], wa1),
+    ]
+}
+
+/// Finish a block: weight the two partial sums with `b`'s lane weights and
+/// add the lanes, `(l0 + l1) + (l2 + l3)` (a fixed order, so the value-only
+/// and the value+gradient kernels give the same bits).
+#[inline(always)]
+fn fold_b<T: Real>(u: &[[T; 4]; 2], wb0: &[T; 4], wb1: &[T; 4]) -> T {
+    let p = mul_add4(&u[0], wb0, &u[1], wb1);
+    (p[0] + p[1]) + (p[2] + p[3])
+}
+
 /// Tensor-product cubic Hermite. Node records hold the `2^N` mixed partial
 /// derivatives, ordered by derivative mask with axis 0 in the most
 /// significant bit. The `4^N` (corner, derivative) tensor is contracted axis
 /// by axis (axis 0 first, read straight from the table), the gradient
-/// carried forward alongside; `Q = 4^(N-1)`, `Q4 = Q/4`.
+/// carried forward alongside, until two axes remain (N >= 3); the last
+/// `4 x 4` block is then summed against the outer product of the last two
+/// axes' weights (one weight block for the value and every gradient
+/// component carried so far, one per last axis for their derivatives).
+/// `Q = 4^(N-1)`, `Q4 = Q/4`.
 #[inline(always)]
 fn tensor<
     T: Real,
@@ -239,21 +281,23 @@ fn tensor<
     let mut va = [z; Q];
     let mut ga = [[z; Q]; N];
     let (h0, dh0) = (&w.h[0], &w.dh[0]);
-    for cp in 0..half {
-        let a = &data[base + off[2 * cp]..][..C];
-        let b = &data[base + off[2 * cp + 1]..][..C];
-        let out = &mut va[cp * half..(cp + 1) * half];
-        for m in 0..half {
-            let (a0, b0, a1, b1) = (
-                T::from(a[m]),
-                T::from(b[m]),
-                T::from(a[half + m]),
-                T::from(b[half + m]),
-            );
-            out[m] = a0 * h0[0] + b0 * h0[1] + a1 * h0[2] + b1 * h0[3];
-        }
-        if GRAD {
-            let gout = &mut ga[0][cp * half..(cp + 1) * half];
+    debug_assert!(base + off[C - 1] + C <= data.len());
+    macro_rules! pair {
+        ($cp:expr) => {{
+            let cp: usize = $cp;
+            // SAFETY: `base` is the lower-corner record of a cell (every cell
+            // index is at most len - 2 on its axis) and `off[c]` the offset of
+            // corner `c` from it, so the furthest record read,
+            // `base + off[C - 1] .. + C`, ends at or before the end of the last
+            // node's record (also for a MultiTable, whose records interleave
+            // the variables).
+            let (a, b) = unsafe {
+                (
+                    data.get_unchecked(base + off[2 * cp]..base + off[2 * cp] + C),
+                    data.get_unchecked(base + off[2 * cp + 1]..base + off[2 * cp + 1] + C),
+                )
+            };
+            let out = &mut va[cp * half..(cp + 1) * half];
             for m in 0..half {
                 let (a0, b0, a1, b1) = (
                     T::from(a[m]),
@@ -261,16 +305,33 @@ fn tensor<
                     T::from(a[half + m]),
                     T::from(b[half + m]),
                 );
-                gout[m] = a0 * dh0[0] + b0 * dh0[1] + a1 * dh0[2] + b1 * dh0[3];
+                out[m] = a0 * h0[0] + b0 * h0[1] + a1 * h0[2] + b1 * h0[3];
             }
-        }
+            if GRAD {
+                let gout = &mut ga[0][cp * half..(cp + 1) * half];
+                for m in 0..half {
+                    let (a0, b0, a1, b1) = (
+                        T::from(a[m]),
+                        T::from(b[m]),
+                        T::from(a[half + m]),
+                        T::from(b[half + m]),
+                    );
+                    gout[m] = a0 * dh0[0] + b0 * dh0[1] + a1 * dh0[2] + b1 * dh0[3];
+                }
+            }
+        }};
+    }
+    for cp in 0..half {
+        pair!(cp);
     }
     let mut vb = [z; Q4];
     let mut gb = [[z; Q4]; N];
-    // Ping-pong between the a (size Q) and b (size Q4) buffers.
+    // Ping-pong between the a (size Q) and b (size Q4) buffers, down to
+    // two remaining axes (N >= 3) or to one value (N <= 2).
+    let stop = if N >= 3 { N - 2 } else { N };
     let mut size = Q;
     let mut len = half;
-    for k in 1..N {
+    for k in 1..stop {
         let (hk, dhk) = (&w.h[k], &w.dh[k]);
         let next = size / 4;
         if k % 2 == 1 {
@@ -293,13 +354,33 @@ fn tensor<
         size = next;
         len /= 2;
     }
-    let odd = N.is_multiple_of(2); // after N-1 stages the result is in b when N-1 is odd
+    // After `stop - 1` stages the data are in b when that count is odd.
+    let in_b = stop % 2 == 0;
+    if N >= 3 {
+        let (a, b) = (N - 2, N - 1);
+        let (wa, wb) = (&w.h[a], &w.h[b]);
+        let (a0, a1) = (lanes_a(wa, 0), lanes_a(wa, 1));
+        let (b0, b1) = (lanes_b(wb, 0), lanes_b(wb, 1));
+        let v: &[T] = if in_b { &vb[..] } else { &va[..] };
+        let u = fold_a(v, &a0, &a1);
+        if GRAD {
+            for j in 0..a {
+                let gj: &[T] = if in_b { &gb[j][..] } else { &ga[j][..] };
+                grad[j] = fold_b(&fold_a(gj, &a0, &a1), &b0, &b1);
+            }
+            let (da, db) = (&w.dh[a], &w.dh[b]);
+            let ua = fold_a(v, &lanes_a(da, 0), &lanes_a(da, 1));
+            grad[a] = fold_b(&ua, &b0, &b1);
+            grad[b] = fold_b(&u, &lanes_b(db, 0), &lanes_b(db, 1));
+        }
+        return fold_b(&u, &b0, &b1);
+    }
     if GRAD {
         for k in 0..N {
-            grad[k] = if odd { gb[k][0] } else { ga[k][0] };
+            grad[k] = if in_b { gb[k][0] } else { ga[k][0] };
         }
     }
-    if odd { vb[0] } else { va[0] }
+    if in_b { vb[0] } else { va[0] }
 }
 
 /// The seed's dimension reduction (section V.A.2, Fig. V-1). Node records
@@ -491,11 +572,10 @@ fn apply<
     }
 }
 
-/// One evaluation with const dimension count and scheme. Not inlined into
-/// the dispatcher, so each (dimension, scheme) pair gets a stack frame sized
-/// for itself only (the 6-D tensor scratch is ~56 kB).
-#[inline(never)]
-fn eval_n<
+/// One evaluation with const dimension count and scheme (the body of
+/// [`eval_n`] and [`eval_n_avx2`]).
+#[inline(always)]
+fn eval_body<
     T: Real,
     const N: usize,
     const C: usize,
@@ -531,8 +611,8 @@ fn eval_n<
 /// variable's records. Each variable goes through exactly the operations of
 /// [`eval_n`] on its own table, so the results are bit-identical.
 /// `values[v]`, `grads[v * N + k]`.
-#[inline(never)]
-fn multi_n<
+#[inline(always)]
+fn multi_body<
     T: Real,
     const N: usize,
     const C: usize,
@@ -569,6 +649,169 @@ fn multi_n<
     Ok(mask)
 }
 
+/// [`eval_body`] for the baseline target. Not inlined into the dispatcher,
+/// so each (dimension, scheme) pair gets a stack frame sized for itself only
+/// (the 6-D tensor scratch is ~56 kB).
+#[inline(never)]
+fn eval_n<
+    T: Real,
+    const N: usize,
+    const C: usize,
+    const H: usize,
+    const Q: usize,
+    const Q4: usize,
+    const GRAD: bool,
+    const S: u8,
+    const HINT: bool,
+>(
+    inner: &Inner,
+    x: &[T],
+    grad: &mut [T],
+    hints: &mut [usize; MAX_DIMS],
+) -> Result<(T, AxisMask), TableError> {
+    eval_body::<T, N, C, H, Q, Q4, GRAD, S, HINT>(inner, x, grad, hints)
+}
+
+/// [`eval_body`] compiled with AVX2 enabled (wider vectors and three-operand
+/// instructions; no FMA, so the same operations and the same bits as
+/// [`eval_n`]). Only called when the CPU reports AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline(never)]
+fn eval_n_avx2<
+    T: Real,
+    const N: usize,
+    const C: usize,
+    const H: usize,
+    const Q: usize,
+    const Q4: usize,
+    const GRAD: bool,
+    const S: u8,
+    const HINT: bool,
+>(
+    inner: &Inner,
+    x: &[T],
+    grad: &mut [T],
+    hints: &mut [usize; MAX_DIMS],
+) -> Result<(T, AxisMask), TableError> {
+    eval_body::<T, N, C, H, Q, Q4, GRAD, S, HINT>(inner, x, grad, hints)
+}
+
+/// Pick the AVX2 or the baseline instantiation of [`eval_body`].
+#[inline(always)]
+fn eval_nd<
+    T: Real,
+    const N: usize,
+    const C: usize,
+    const H: usize,
+    const Q: usize,
+    const Q4: usize,
+    const GRAD: bool,
+    const S: u8,
+    const HINT: bool,
+>(
+    inner: &Inner,
+    x: &[T],
+    grad: &mut [T],
+    hints: &mut [usize; MAX_DIMS],
+) -> Result<(T, AxisMask), TableError> {
+    #[cfg(target_arch = "x86_64")]
+    if inner.simd {
+        // SAFETY: `inner.simd` is set only when the CPU reports AVX2
+        // (`simd_enabled`).
+        return unsafe { eval_n_avx2::<T, N, C, H, Q, Q4, GRAD, S, HINT>(inner, x, grad, hints) };
+    }
+    eval_n::<T, N, C, H, Q, Q4, GRAD, S, HINT>(inner, x, grad, hints)
+}
+
+/// [`multi_body`] for the baseline target.
+#[inline(never)]
+fn multi_n<
+    T: Real,
+    const N: usize,
+    const C: usize,
+    const H: usize,
+    const Q: usize,
+    const Q4: usize,
+    const GRAD: bool,
+    const S: u8,
+>(
+    inner: &Inner,
+    vrec: usize,
+    x: &[T],
+    values: &mut [T],
+    grads: &mut [T],
+) -> Result<AxisMask, TableError> {
+    multi_body::<T, N, C, H, Q, Q4, GRAD, S>(inner, vrec, x, values, grads)
+}
+
+/// [`multi_body`] compiled with AVX2 enabled (same bits as [`multi_n`]).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline(never)]
+fn multi_n_avx2<
+    T: Real,
+    const N: usize,
+    const C: usize,
+    const H: usize,
+    const Q: usize,
+    const Q4: usize,
+    const GRAD: bool,
+    const S: u8,
+>(
+    inner: &Inner,
+    vrec: usize,
+    x: &[T],
+    values: &mut [T],
+    grads: &mut [T],
+) -> Result<AxisMask, TableError> {
+    multi_body::<T, N, C, H, Q, Q4, GRAD, S>(inner, vrec, x, values, grads)
+}
+
+/// Pick the AVX2 or the baseline instantiation of [`multi_body`].
+#[inline(always)]
+fn multi_nd<
+    T: Real,
+    const N: usize,
+    const C: usize,
+    const H: usize,
+    const Q: usize,
+    const Q4: usize,
+    const GRAD: bool,
+    const S: u8,
+>(
+    inner: &Inner,
+    vrec: usize,
+    x: &[T],
+    values: &mut [T],
+    grads: &mut [T],
+) -> Result<AxisMask, TableError> {
+    #[cfg(target_arch = "x86_64")]
+    if inner.simd {
+        // SAFETY: `inner.simd` is set only when the CPU reports AVX2.
+        return unsafe {
+            multi_n_avx2::<T, N, C, H, Q, Q4, GRAD, S>(inner, vrec, x, values, grads)
+        };
+    }
+    multi_n::<T, N, C, H, Q, Q4, GRAD, S>(inner, vrec, x, values, grads)
+}
+
+/// Whether tables built in this process use the AVX2 instantiation of the
+/// kernels: the CPU reports AVX2 (x86_64) and the environment variable
+/// `HSV_TABLES_SIMD` is not `0` (to time or test the baseline path).
+/// Detected once per process. Either path gives the same bits.
+pub(crate) fn simd_enabled() -> bool {
+    static ON: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *ON.get_or_init(|| {
+        let allowed = std::env::var("HSV_TABLES_SIMD").map_or(true, |v| v.trim() != "0");
+        #[cfg(target_arch = "x86_64")]
+        let cpu = std::arch::is_x86_feature_detected!("avx2");
+        #[cfg(not(target_arch = "x86_64"))]
+        let cpu = false;
+        allowed && cpu
+    })
+}
+
 #[inline(always)]
 fn multi_s<T: Real, const GRAD: bool, const S: u8>(
     inner: &Inner,
@@ -578,12 +821,12 @@ fn multi_s<T: Real, const GRAD: bool, const S: u8>(
     grads: &mut [T],
 ) -> Result<AxisMask, TableError> {
     match inner.axes.len() {
-        1 => multi_n::<T, 1, 2, 1, 1, 1, GRAD, S>(inner, vrec, x, values, grads),
-        2 => multi_n::<T, 2, 4, 2, 4, 1, GRAD, S>(inner, vrec, x, values, grads),
-        3 => multi_n::<T, 3, 8, 4, 16, 4, GRAD, S>(inner, vrec, x, values, grads),
-        4 => multi_n::<T, 4, 16, 8, 64, 16, GRAD, S>(inner, vrec, x, values, grads),
-        5 => multi_n::<T, 5, 32, 16, 256, 64, GRAD, S>(inner, vrec, x, values, grads),
-        _ => multi_n::<T, 6, 64, 32, 1024, 256, GRAD, S>(inner, vrec, x, values, grads),
+        1 => multi_nd::<T, 1, 2, 1, 1, 1, GRAD, S>(inner, vrec, x, values, grads),
+        2 => multi_nd::<T, 2, 4, 2, 4, 1, GRAD, S>(inner, vrec, x, values, grads),
+        3 => multi_nd::<T, 3, 8, 4, 16, 4, GRAD, S>(inner, vrec, x, values, grads),
+        4 => multi_nd::<T, 4, 16, 8, 64, 16, GRAD, S>(inner, vrec, x, values, grads),
+        5 => multi_nd::<T, 5, 32, 16, 256, 64, GRAD, S>(inner, vrec, x, values, grads),
+        _ => multi_nd::<T, 6, 64, 32, 1024, 256, GRAD, S>(inner, vrec, x, values, grads),
     }
 }
 
@@ -613,13 +856,53 @@ fn eval_s<T: Real, const GRAD: bool, const S: u8, const HINT: bool>(
     hints: &mut [usize; MAX_DIMS],
 ) -> Result<(T, AxisMask), TableError> {
     match inner.axes.len() {
-        1 => eval_n::<T, 1, 2, 1, 1, 1, GRAD, S, HINT>(inner, x, grad, hints),
-        2 => eval_n::<T, 2, 4, 2, 4, 1, GRAD, S, HINT>(inner, x, grad, hints),
-        3 => eval_n::<T, 3, 8, 4, 16, 4, GRAD, S, HINT>(inner, x, grad, hints),
-        4 => eval_n::<T, 4, 16, 8, 64, 16, GRAD, S, HINT>(inner, x, grad, hints),
-        5 => eval_n::<T, 5, 32, 16, 256, 64, GRAD, S, HINT>(inner, x, grad, hints),
-        _ => eval_n::<T, 6, 64, 32, 1024, 256, GRAD, S, HINT>(inner, x, grad, hints),
+        1 => eval_nd::<T, 1, 2, 1, 1, 1, GRAD, S, HINT>(inner, x, grad, hints),
+        2 => eval_nd::<T, 2, 4, 2, 4, 1, GRAD, S, HINT>(inner, x, grad, hints),
+        3 => eval_nd::<T, 3, 8, 4, 16, 4, GRAD, S, HINT>(inner, x, grad, hints),
+        4 => eval_nd::<T, 4, 16, 8, 64, 16, GRAD, S, HINT>(inner, x, grad, hints),
+        5 => eval_nd::<T, 5, 32, 16, 256, 64, GRAD, S, HINT>(inner, x, grad, hints),
+        _ => eval_nd::<T, 6, 64, 32, 1024, 256, GRAD, S, HINT>(inner, x, grad, hints),
     }
+}
+
+/// The `f64` entry of [`Table`](crate::Table): the AVX2 kernel of the 3-D
+/// tensor scheme when the CPU has AVX2, otherwise [`eval`] (the same bits
+/// either way).
+#[inline]
+pub(crate) fn eval_f64<const GRAD: bool>(
+    inner: &Inner,
+    x: &[f64],
+    grad: &mut [f64],
+    hints: Option<&mut [usize; MAX_DIMS]>,
+) -> Result<(f64, AxisMask), TableError> {
+    #[cfg(target_arch = "x86_64")]
+    if inner.simd && inner.axes.len() == 3 && inner.opts.scheme == Scheme::TensorHermite {
+        // SAFETY: `inner.simd` is set only when the CPU reports AVX2.
+        return unsafe {
+            match hints {
+                None => avx2::eval3::<GRAD, false>(inner, x, grad, &mut [0; MAX_DIMS]),
+                Some(h) => avx2::eval3::<GRAD, true>(inner, x, grad, h),
+            }
+        };
+    }
+    eval::<f64, GRAD>(inner, x, grad, hints)
+}
+
+/// The `f64` entry of [`crate::MultiTable`] (see [`eval_f64`]).
+#[inline]
+pub(crate) fn eval_multi_f64<const GRAD: bool>(
+    inner: &Inner,
+    vrec: usize,
+    x: &[f64],
+    values: &mut [f64],
+    grads: &mut [f64],
+) -> Result<AxisMask, TableError> {
+    #[cfg(target_arch = "x86_64")]
+    if inner.simd && inner.axes.len() == 3 && inner.opts.scheme == Scheme::TensorHermite {
+        // SAFETY: `inner.simd` is set only when the CPU reports AVX2.
+        return unsafe { avx2::multi3::<GRAD>(inner, vrec, x, values, grads) };
+    }
+    eval_multi::<f64, GRAD>(inner, vrec, x, values, grads)
 }
 
 /// Dispatch on the table's scheme and dimension count. `x.len() == ndim`
@@ -644,5 +927,95 @@ pub(crate) fn eval<T: Real, const GRAD: bool>(
         (Scheme::TensorHermite, Some(h)) => eval_s::<T, GRAD, TENSOR, true>(inner, x, grad, h),
         (Scheme::Draper, Some(h)) => eval_s::<T, GRAD, DRAPER, true>(inner, x, grad, h),
         (Scheme::Linear, Some(h)) => eval_s::<T, GRAD, LINEAR, true>(inner, x, grad, h),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Axis, Extrapolate, MultiTable, Table, TableOptions};
+    use rand::{Rng, SeedableRng};
+
+    /// A copy of `inner` with the SIMD flag set to `simd`.
+    fn with_simd(inner: &Inner, simd: bool) -> Inner {
+        Inner {
+            name: inner.name.clone(),
+            axes: inner.axes.clone(),
+            opts: inner.opts,
+            rec: inner.rec,
+            data: inner.data.clone(),
+            start: inner.start,
+            node_stride: inner.node_stride,
+            corner_off: inner.corner_off,
+            simd,
+        }
+    }
+
+    /// The AVX2 instantiations (the generic kernels compiled with AVX2 and
+    /// the 3-D tensor intrinsics kernel) give the same bits as the baseline
+    /// ones, for every scheme, 1-4 D, hinted or not, single and multi.
+    #[test]
+    fn avx2_and_baseline_paths_give_the_same_bits() {
+        if !simd_enabled() {
+            eprintln!("no AVX2 on this CPU (or HSV_TABLES_SIMD=0): nothing to compare");
+            return;
+        }
+        let mut r = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        for nd in 1..=4usize {
+            for scheme in [Scheme::TensorHermite, Scheme::Draper, Scheme::Linear] {
+                for ex in [Extrapolate::Clamp, Extrapolate::LinearExtrapolate] {
+                    let axes: Vec<Axis> = (0..nd)
+                        .map(|k| {
+                            let n = r.random_range(2..7usize);
+                            let mut p = vec![r.random_range(-1.0..1.0)];
+                            for _ in 1..n {
+                                let last = p[p.len() - 1];
+                                p.push(last + r.random_range(0.1..1.5));
+                            }
+                            Axis::new(&format!("x{k}"), p).unwrap()
+                        })
+                        .collect();
+                    let total: usize = axes.iter().map(Axis::len).product();
+                    let vals: Vec<f64> = (0..total).map(|_| r.random_range(-1.0..1.0)).collect();
+                    let opts = TableOptions::scheme(scheme).with_extrapolate_all(ex);
+                    let t = Table::new("f", axes.clone(), vals.clone(), opts).unwrap();
+                    let m = MultiTable::new(
+                        "m",
+                        axes.clone(),
+                        vec![("a".into(), vals.clone()), ("b".into(), vals)],
+                        opts,
+                    )
+                    .unwrap();
+                    let (fast, base) = (with_simd(t.inner(), true), with_simd(t.inner(), false));
+                    let (mfast, mbase) = (with_simd(m.inner(), true), with_simd(m.inner(), false));
+                    let (mut hf, mut hb) = ([0usize; MAX_DIMS], [0usize; MAX_DIMS]);
+                    for _ in 0..200 {
+                        let x: Vec<f64> = axes
+                            .iter()
+                            .map(|a| a.lo() + r.random_range(-0.1..1.1) * (a.hi() - a.lo()))
+                            .collect();
+                        let (mut gf, mut gb) = ([0.0; 6], [0.0; 6]);
+                        let vf = eval_f64::<true>(&fast, &x, &mut gf, None).unwrap();
+                        let vb = eval_f64::<true>(&base, &x, &mut gb, None).unwrap();
+                        assert_eq!(vf.0.to_bits(), vb.0.to_bits());
+                        assert_eq!(vf.1, vb.1);
+                        assert_eq!(gf.map(f64::to_bits), gb.map(f64::to_bits));
+                        let hv = eval_f64::<false>(&fast, &x, &mut [], Some(&mut hf)).unwrap();
+                        let hbv = eval_f64::<false>(&base, &x, &mut [], Some(&mut hb)).unwrap();
+                        assert_eq!(hv.0.to_bits(), vb.0.to_bits());
+                        assert_eq!(hbv.0.to_bits(), vb.0.to_bits());
+                        let (mut mvf, mut mgf) = ([0.0; 2], [0.0; 12]);
+                        let (mut mvb, mut mgb) = ([0.0; 2], [0.0; 12]);
+                        eval_multi_f64::<true>(&mfast, t.inner().rec, &x, &mut mvf, &mut mgf)
+                            .unwrap();
+                        eval_multi_f64::<true>(&mbase, t.inner().rec, &x, &mut mvb, &mut mgb)
+                            .unwrap();
+                        assert_eq!(mvf.map(f64::to_bits), mvb.map(f64::to_bits));
+                        assert_eq!(mgf.map(f64::to_bits), mgb.map(f64::to_bits));
+                        assert_eq!(mvf[0].to_bits(), vb.0.to_bits());
+                    }
+                }
+            }
+        }
     }
 }

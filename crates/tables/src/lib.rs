@@ -22,7 +22,12 @@
 //! cheap to clone (`Arc`).
 //!
 //! The kernels are generic over the scalar ([`Real`]): `f64` for speed, or a
-//! num-dual number to differentiate exactly the code that runs.
+//! num-dual number to differentiate exactly the code that runs. On x86_64
+//! CPUs with AVX2 (detected at run time; `HSV_TABLES_SIMD=0` turns it off)
+//! the kernels run through an AVX2 instantiation, and the 3-D tensor scheme
+//! in `f64` through a dedicated intrinsics kernel; both perform the same
+//! operations in the same order as the baseline code (no FMA), so results
+//! are the same bits on every x86_64 machine.
 //!
 //! Units: the crate is unit-agnostic; axis and variable names carry the
 //! units (`alpha_deg`), and derivatives are per unit of the axis.

@@ -130,10 +130,17 @@ impl MultiTable {
                 start,
                 node_stride: f.node_stride,
                 corner_off,
+                simd: f.simd,
             }),
             vrec,
             vars: tables.iter().map(|t| t.name().to_string()).collect(),
         })
+    }
+
+    /// The shared table data (for the kernel tests).
+    #[cfg(test)]
+    pub(crate) fn inner(&self) -> &Inner {
+        &self.inner
     }
 
     /// Name of the multi-variable table (used in error messages).
@@ -204,7 +211,7 @@ impl MultiTable {
     pub fn eval(&self, x: &[f64], values: &mut [f64]) -> Result<AxisMask, TableError> {
         self.check(x.len(), values.len(), None)?;
         let nv = self.nvars();
-        kernel::eval_multi::<f64, false>(&self.inner, self.vrec, x, &mut values[..nv], &mut [])
+        kernel::eval_multi_f64::<false>(&self.inner, self.vrec, x, &mut values[..nv], &mut [])
     }
 
     /// Values in `values[..nvars]` and gradients in `grads[v * ndim + k]`
@@ -220,7 +227,7 @@ impl MultiTable {
     ) -> Result<AxisMask, TableError> {
         self.check(x.len(), values.len(), Some(grads.len()))?;
         let nv = self.nvars();
-        kernel::eval_multi::<f64, true>(&self.inner, self.vrec, x, &mut values[..nv], grads)
+        kernel::eval_multi_f64::<true>(&self.inner, self.vrec, x, &mut values[..nv], grads)
     }
 
     /// [`MultiTable::eval`] over any [`Real`] scalar (e.g. a num-dual number).

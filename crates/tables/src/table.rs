@@ -88,6 +88,10 @@ pub(crate) struct Inner {
     /// Offset (in `f64`s) of each cell corner's record from the lower corner;
     /// bit k of the corner index = upper node along axis k.
     pub(crate) corner_off: [usize; 64],
+    /// Run the kernels through their AVX2 instantiation (detected once at
+    /// run time, see [`kernel::simd_enabled`]); the results are the same
+    /// bits either way (no FMA contraction, same operation order).
+    pub(crate) simd: bool,
 }
 
 /// One dependent variable tabulated on an N-D grid (1 <= N <= [`MAX_DIMS`]).
@@ -238,6 +242,7 @@ impl Table {
                 start,
                 node_stride,
                 corner_off,
+                simd: kernel::simd_enabled(),
             }),
         })
     }
@@ -321,7 +326,7 @@ impl Table {
     #[inline]
     pub fn eval(&self, x: &[f64]) -> Result<Eval, TableError> {
         self.check_point(x.len())?;
-        let (value, out_of_range) = kernel::eval::<f64, false>(&self.inner, x, &mut [], None)?;
+        let (value, out_of_range) = kernel::eval_f64::<false>(&self.inner, x, &mut [], None)?;
         Ok(Eval {
             value,
             out_of_range,
@@ -335,7 +340,7 @@ impl Table {
     pub fn eval_grad(&self, x: &[f64], grad: &mut [f64]) -> Result<Eval, TableError> {
         self.check_point(x.len())?;
         self.check_grad(grad.len())?;
-        let (value, out_of_range) = kernel::eval::<f64, true>(&self.inner, x, grad, None)?;
+        let (value, out_of_range) = kernel::eval_f64::<true>(&self.inner, x, grad, None)?;
         Ok(Eval {
             value,
             out_of_range,
@@ -453,9 +458,9 @@ impl Table {
                     x[k] = coords[k][i];
                 }
                 let res = if want_grad {
-                    kernel::eval::<f64, true>(&self.inner, &x[..nd], &mut gr, Some(&mut hints))
+                    kernel::eval_f64::<true>(&self.inner, &x[..nd], &mut gr, Some(&mut hints))
                 } else {
-                    kernel::eval::<f64, false>(&self.inner, &x[..nd], &mut [], Some(&mut hints))
+                    kernel::eval_f64::<false>(&self.inner, &x[..nd], &mut [], Some(&mut hints))
                 };
                 let (val, mask) = res.map_err(|e| TableError::AtPoint {
                     index: i,

@@ -42,6 +42,11 @@ impl Lbfgs {
         self.mem > 0
     }
 
+    /// Number of stored correction pairs.
+    pub fn pairs(&self) -> usize {
+        self.s.len()
+    }
+
     /// Forget all pairs (mesh refinement, changed dimensions, bad direction).
     pub fn reset(&mut self) {
         self.s.clear();

@@ -25,6 +25,9 @@
 //! * optionally (`quasi_newton > 0`) the cost part of the correction is
 //!   replaced by an L-BFGS direction projected on the constraint tangent
 //!   space ([`crate::quasi_newton`]); the constraint part stays Eq V.54's.
+//!   When the step control collapses with L-BFGS pairs stored, the memory
+//!   is dropped and the step gains restart from the same iterate (up to
+//!   five times per solve) before a failure is reported.
 
 use std::time::Instant;
 
@@ -168,6 +171,13 @@ pub struct IterationRecord {
 pub trait Observer {
     /// Called after every iteration (and once for the initial guess).
     fn on_iteration(&mut self, record: &IterationRecord);
+
+    /// Polled after every iteration: `true` stops the solve cleanly, returning
+    /// the current (best accepted) iterate with [`Solution::interrupted`] set.
+    /// Front ends connect this to Ctrl-C; the default never stops.
+    fn stop_requested(&mut self) -> bool {
+        false
+    }
 }
 
 impl Observer for () {
@@ -185,6 +195,8 @@ impl<F: FnMut(&IterationRecord)> Observer for F {
 pub struct Solution {
     /// Converged to the tolerances.
     pub converged: bool,
+    /// Stopped early because the observer asked ([`Observer::stop_requested`]).
+    pub interrupted: bool,
     /// Iterations taken (accepted steps).
     pub iterations: usize,
     /// Right-hand-side evaluations.
@@ -224,6 +236,10 @@ pub struct Solution {
     /// Convergence record.
     pub history: Vec<IterationRecord>,
 }
+
+/// Step-control restarts (quasi-Newton memory dropped, gains reset) allowed
+/// per solve before a collapse is reported as [`SolveError::StepFailure`].
+const MAX_RESTARTS: usize = 5;
 
 fn violation(psi: &[f64], scales: &Scales) -> f64 {
     psi.iter()
@@ -346,6 +362,7 @@ fn build_solution(
     let iterations = history.last().map_or(0, |r| r.iteration);
     Solution {
         converged,
+        interrupted: false,
         iterations,
         fevals: sweep.total_fevals(),
         jevals: sweep.total_jevals(),
@@ -466,6 +483,7 @@ pub fn solve<P: Problem + ?Sized>(
     let mut extra_fevals = 0usize;
     let rho = opts.merit_rho;
     let mut qn = Lbfgs::new(opts.quasi_newton);
+    let mut restarts = 0usize;
     loop {
         // ---- weights and influence integrals (min-H uses the multipliers;
         // two passes so that U and nu are consistent)
@@ -591,10 +609,12 @@ pub fn solve<P: Problem + ?Sized>(
             qn.reset();
             continue;
         }
-        if iteration >= opts.max_iterations {
+        let stop = observer.stop_requested();
+        if stop || iteration >= opts.max_iterations {
             let mut sol = build_solution(&sweep, &cur, &scales, &inf, m, history, false, start);
             sol.fevals += trial_sweep.total_fevals() + extra_fevals;
             sol.jevals += trial_sweep.total_jevals();
+            sol.interrupted = stop;
             return Ok(sol);
         }
 
@@ -757,6 +777,22 @@ pub fn solve<P: Problem + ?Sized>(
             trust = 0.25 * s * size.max(1e-300);
             if s >= 1.0 {
                 alpha *= 0.5;
+            }
+            if (rejections >= opts.max_rejections || trust < 1e-14)
+                && restarts < MAX_RESTARTS
+                && qn.pairs() > 0
+            {
+                // the step control collapsed with a quasi-Newton memory: it
+                // may hold curvature pairs from another region (or from
+                // before a penalty-gain change); drop it and restart the
+                // step gains from the same iterate before giving up
+                restarts += 1;
+                qn.reset();
+                alpha = opts.initial_alpha;
+                trust = opts.initial_trust;
+                c_psi = 1.0;
+                rejections = 0;
+                continue;
             }
             if rejections >= opts.max_rejections || trust < 1e-14 {
                 let best = build_solution(&sweep, &cur, &scales, &inf, m, history, false, start);

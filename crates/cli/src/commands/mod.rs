@@ -5,5 +5,6 @@
 pub mod atmosphere;
 pub mod model;
 pub mod plot;
+pub mod report;
 pub mod solve;
 pub mod table;

@@ -1,25 +1,46 @@
 //! `hsv solve`: run the steepest-descent TPBVP solver.
 //!
-//! * `hsv solve --problem NAME [--json]` solves one of the benchmark
-//!   problems of `hsv-problems` from its documented default guess;
-//! * `hsv solve --leg N CONFIG [--json]` solves ascent leg 1 or 2 from a
-//!   leg configuration ([`crate::config`], [`crate::legs`]); with `--json`
-//!   the object holds `converged`, `iterations`, `wall_s`, `leg`,
-//!   `propellant_lb`, `final_time_s`, `final_state` (named, units in the
-//!   names), `terminal`, `q_max_psf`, `q_within_5psf_fraction`,
-//!   `switch_times_s`, `output` and more (see docs/LEGS.md).
+//! * `hsv solve --problem NAME [-o OUT.mcap] [--json]` solves one of the
+//!   benchmark problems of `hsv-problems` from its documented default guess;
+//!   with `--json` one JSON object is printed: `problem`, `converged`,
+//!   `interrupted`, `iterations`, `wall_s`, `cost`, `final_time_s`,
+//!   `terminal` (constraint name -> value), `switch_times_s`, `optimality`,
+//!   `objective` (name -> value), `failure`, `output` (the MCAP path or null).
+//! * `hsv solve --leg N CONFIG [-o OUT.mcap] [--json]` solves ascent leg 1 or
+//!   2 from a leg configuration ([`crate::config`], [`crate::legs`]); with
+//!   `--json` the object holds `leg`, `converged`, `interrupted`,
+//!   `iterations`, `wall_s`, `cost_lb`, `propellant_lb`, `final_time_s`,
+//!   `final_state` (named, units in the names), `terminal`, `q_max_psf`,
+//!   `q_within_5psf_fraction`, `altitude_min_ft`, `optimality`,
+//!   `switch_times_s`, `failure`, `output` and `previous_leg` when the
+//!   previous leg was solved on the way (see docs/LEGS.md).
 //!
-//! With `--json` one JSON object is printed: `converged`, `iterations`,
-//! `wall_s`, `cost`, `final_time_s`, `terminal` (constraint name -> value),
-//! `switch_times_s`, `optimality`, `objective` (name -> value).
+//! The solves themselves ([`solve_leg`], [`solve_problem`]) are library
+//! functions shared with the Python wheel (`hsv.solve`, `hsv.solve_problem`
+//! in `crates/py`): they take any [`Observer`], build the history, write the
+//! MCAP file atomically and return the `--json` object, so both fronts report
+//! the same figures. The `--json` object is also stored in the MCAP summary as
+//! `extra.solve_summary`.
+//!
+//! Ctrl-C: the `hsv` binary's handler sets [`stop_flag`]; the observer polls
+//! it after every iteration ([`Observer::stop_requested`]), the solver returns
+//! the current (best accepted) iterate marked `interrupted`, its history is
+//! written, the summary is printed with `interrupted: true`, and the command
+//! fails with a one-line `interrupted: ...` message; the binary then exits
+//! with status [`EXIT_INTERRUPTED`] (130 = 128 + SIGINT).
 
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use clap::Args;
+use hsv_tpbvp::{IterationRecord, Observer, Solution};
 use serde_json::{Map, Value, json};
 
 use crate::CliError;
+use crate::config::LegConfig;
+use crate::histories::{History, HistoryError};
+use crate::legs::{LegError, LegSummary};
 
 /// Arguments of `hsv solve`.
 #[derive(Args, Debug, Clone)]
@@ -47,29 +68,210 @@ pub struct SolveArgs {
     pub output: Option<PathBuf>,
 }
 
-fn solve_error(name: &str, e: impl std::fmt::Display) -> CliError {
-    CliError::Invalid(format!("solve --problem {name}: {e}"))
+/// Exit status of `hsv` after a solve stopped by Ctrl-C (128 + SIGINT, the
+/// shell convention).
+pub const EXIT_INTERRUPTED: u8 = 130;
+
+static STOP: AtomicBool = AtomicBool::new(false);
+
+/// The process-wide stop request of `hsv solve`: the `hsv` binary's Ctrl-C
+/// handler sets it, the solve's observer polls it after every iteration.
+/// Library users embedding [`run`] may set it from their own handler.
+pub fn stop_flag() -> &'static AtomicBool {
+    &STOP
 }
 
-/// Run `hsv solve`.
-pub fn run(args: SolveArgs, out: &mut dyn Write) -> Result<(), CliError> {
-    if let Some(leg) = args.leg {
-        return run_leg(leg, &args, out);
+/// An [`Observer`] that forwards every iteration record to a closure and
+/// asks the solver to stop as soon as `stop` is set.
+///
+/// ```
+/// use std::sync::atomic::AtomicBool;
+/// let stop = AtomicBool::new(true); // already set: stop after the first iteration
+/// let mut seen = 0;
+/// let mut obs = hsv_cli::commands::solve::StopOnFlag::new(&stop, |_r: &hsv_tpbvp::IterationRecord| seen += 1);
+/// let run = hsv_cli::commands::solve::solve_problem("brachistochrone", None, &mut obs).unwrap();
+/// drop(obs);
+/// assert!(run.interrupted && !run.solution.converged && seen >= 1);
+/// assert_eq!(run.json["interrupted"], true);
+/// ```
+pub struct StopOnFlag<'a, F: FnMut(&IterationRecord)> {
+    stop: &'a AtomicBool,
+    progress: F,
+}
+
+impl<'a, F: FnMut(&IterationRecord)> StopOnFlag<'a, F> {
+    /// Forward records to `progress`; stop when `stop` is set.
+    pub fn new(stop: &'a AtomicBool, progress: F) -> Self {
+        Self { stop, progress }
     }
-    let name = args.problem.as_deref().unwrap_or_default();
-    let bench = hsv_problems::by_name(name).ok_or_else(|| {
-        CliError::Invalid(format!(
-            "solve --problem {name}: unknown problem; expected one of {}",
-            hsv_problems::NAMES.join(", ")
-        ))
+}
+
+impl<F: FnMut(&IterationRecord)> Observer for StopOnFlag<'_, F> {
+    fn on_iteration(&mut self, record: &IterationRecord) {
+        (self.progress)(record)
+    }
+
+    fn stop_requested(&mut self) -> bool {
+        self.stop.load(Ordering::Relaxed)
+    }
+}
+
+/// Errors of [`solve_leg`] and [`solve_problem`] (each one line).
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// `--problem NAME` names no benchmark problem.
+    #[error("solve --problem {name}: unknown problem; expected one of {expected}")]
+    UnknownProblem {
+        /// The name given.
+        name: String,
+        /// The known names, comma separated.
+        expected: String,
+    },
+    /// The config asks for another leg than the caller did.
+    #[error("{file}: field `leg` = {found} but {asked} was asked for")]
+    WrongLeg {
+        /// Config file.
+        file: String,
+        /// The config's leg.
+        found: u32,
+        /// What was asked (`--leg 2`, `leg=2`).
+        asked: String,
+    },
+    /// Set-up or solve of a leg (config, vehicle, guess, solver without an iterate).
+    #[error(transparent)]
+    Leg(#[from] LegError),
+    /// A benchmark solve that failed without a usable iterate.
+    #[error("solve --problem {name}: {message}")]
+    Problem {
+        /// Problem name.
+        name: String,
+        /// Solver message (one line).
+        message: String,
+    },
+    /// The history could not be built or written to the output file.
+    #[error("{path}: {source}")]
+    Output {
+        /// The output file (`<history>` when none was asked for).
+        path: String,
+        /// Cause.
+        source: HistoryError,
+    },
+}
+
+impl From<RunError> for CliError {
+    fn from(e: RunError) -> Self {
+        CliError::Invalid(e.to_string())
+    }
+}
+
+/// A finished leg solve (converged, stopped at the iteration limit,
+/// interrupted, or stopped by a step-control failure with the best iterate).
+#[derive(Debug)]
+pub struct LegRun {
+    /// The leg summary (with the solver's solution and the previous leg).
+    pub summary: LegSummary,
+    /// The `--json` object (with `previous_leg` when one was solved).
+    pub json: Value,
+    /// The history (as written to the MCAP file, if one was asked for).
+    pub history: History,
+    /// The solve was stopped by [`Observer::stop_requested`].
+    pub interrupted: bool,
+}
+
+/// A finished benchmark solve.
+#[derive(Debug)]
+pub struct ProblemRun {
+    /// The solver's solution (the best iterate on a step-control failure).
+    pub solution: Solution,
+    /// The `--json` object.
+    pub json: Value,
+    /// The history (as written to the MCAP file, if one was asked for).
+    pub history: History,
+    /// The solve was stopped by [`Observer::stop_requested`].
+    pub interrupted: bool,
+    /// Step-control failure message (the best iterate is reported).
+    pub failure: Option<String>,
+}
+
+fn output_error(path: Option<&Path>, source: HistoryError) -> RunError {
+    RunError::Output {
+        path: path.map_or("<history>".into(), |p| p.display().to_string()),
+        source,
+    }
+}
+
+/// Store the `--json` object in the history summary, then write the MCAP
+/// file (atomically) when asked.
+fn finish_history(h: &mut History, json: &Value, output: Option<&Path>) -> Result<(), RunError> {
+    let e = &mut h.summary.extra;
+    e.insert("interrupted".into(), json["interrupted"].clone());
+    e.insert("solve_summary".into(), json.clone());
+    if let Some(p) = output {
+        crate::histories::write_mcap(p, h).map_err(|e| output_error(output, e))?;
+    }
+    Ok(())
+}
+
+/// Solve a leg from a validated config through the library pipeline
+/// ([`crate::legs::solve_config_with_setup`], [`crate::legs::history`]) and
+/// write its history to `output` (atomically) when given.
+///
+/// `leg`: the leg the caller expects (`asked` names it in the error, e.g.
+/// `--leg 2`); `config_text`: the TOML echoed into the history summary.
+/// A step-control failure is not an error here: the best iterate is
+/// returned with `summary.failure` set.
+pub fn solve_leg(
+    cfg: LegConfig,
+    leg: Option<(u32, &str)>,
+    config_text: &str,
+    output: Option<&Path>,
+    observer: &mut dyn Observer,
+) -> Result<LegRun, RunError> {
+    if let Some((want, asked)) = leg
+        && cfg.leg != want
+    {
+        return Err(RunError::WrongLeg {
+            file: cfg.file.clone(),
+            found: cfg.leg,
+            asked: asked.to_string(),
+        });
+    }
+    let (setup, sum) = crate::legs::solve_config_with_setup(cfg, observer)?;
+    let interrupted = sum.solution.interrupted;
+    let written = output.map(|p| p.display().to_string());
+    let mut json = leg_json(&sum, written.as_deref());
+    if let Some(prev) = &sum.previous {
+        json["previous_leg"] = leg_json(prev, None);
+    }
+    let mut history = crate::legs::history(&setup.problem, &sum, config_text)
+        .map_err(|e| output_error(output, e))?;
+    finish_history(&mut history, &json, output)?;
+    Ok(LegRun {
+        summary: sum,
+        json,
+        history,
+        interrupted,
+    })
+}
+
+/// Solve a benchmark problem of `hsv-problems` ([`hsv_problems::NAMES`])
+/// from its default guess and options, and write its history to `output`
+/// (atomically) when given. A step-control failure is not an error here:
+/// the best iterate is returned with `failure` set.
+pub fn solve_problem(
+    name: &str,
+    output: Option<&Path>,
+    observer: &mut dyn Observer,
+) -> Result<ProblemRun, RunError> {
+    let bench = hsv_problems::by_name(name).ok_or_else(|| RunError::UnknownProblem {
+        name: name.to_string(),
+        expected: hsv_problems::NAMES.join(", "),
     })?;
-    // a step-control failure still carries the best iterate: report it
-    // (converged = false) and then fail with the one-line error
     let (sol, failure) = match hsv_tpbvp::solve(
         bench.as_ref(),
         bench.default_guess(),
         &bench.default_options(),
-        &mut (),
+        observer,
     ) {
         Ok(sol) => (sol, None),
         Err(hsv_tpbvp::SolveError::StepFailure {
@@ -81,75 +283,53 @@ pub fn run(args: SolveArgs, out: &mut dyn Write) -> Result<(), CliError> {
         }) => (
             *best,
             Some(format!(
-                "step control failed at iteration {iteration} after {rejections} rejected steps ({cause}); best iterate reported"
+                "step control failed at iteration {iteration} after {rejections} rejected steps ({cause})"
             )),
         ),
-        Err(e) => return Err(solve_error(name, e)),
+        Err(e) => {
+            return Err(RunError::Problem {
+                name: name.to_string(),
+                message: e.to_string().replace('\n', " "),
+            });
+        }
     };
-    if let Some(path) = &args.output {
-        crate::histories::benchmarks::write_benchmark_mcap(bench.as_ref(), &sol, path)?;
+    let mut terminal = Map::new();
+    for (n, v) in bench.constraint_names().iter().zip(&sol.constraints) {
+        terminal.insert(n.clone(), json!(v));
     }
-    let final_time = bench.final_time(&sol);
-    let names = bench.constraint_names();
-    let objective = bench.objective(&sol);
-    let io = |e: std::io::Error| CliError::Io {
-        path: "<stdout>".into(),
-        source: e,
-    };
-    if args.json {
-        let mut terminal = Map::new();
-        for (n, v) in names.iter().zip(&sol.constraints) {
-            terminal.insert(n.clone(), json!(v));
-        }
-        let mut obj = Map::new();
-        for (n, v) in &objective {
-            obj.insert((*n).to_string(), json!(v));
-        }
-        let v = json!({
-            "problem": name,
-            "converged": sol.converged,
-            "iterations": sol.iterations,
-            "wall_s": sol.wall_s,
-            "cost": sol.cost,
-            "final_time_s": final_time,
-            "terminal": Value::Object(terminal),
-            "switch_times_s": sol.switches,
-            "optimality": sol.optimality,
-            "objective": Value::Object(obj),
-        });
-        writeln!(out, "{v}").map_err(io)?;
-    } else {
-        writeln!(out, "problem       {name}").map_err(io)?;
-        writeln!(out, "initial guess {}", bench.guess_description()).map_err(io)?;
-        writeln!(out, "converged     {}", sol.converged).map_err(io)?;
-        writeln!(out, "iterations    {}", sol.iterations).map_err(io)?;
-        writeln!(
-            out,
-            "evaluations   {} f, {} Jacobians",
-            sol.fevals, sol.jevals
-        )
-        .map_err(io)?;
-        writeln!(out, "wall time     {:.4} s", sol.wall_s).map_err(io)?;
-        writeln!(out, "cost          {}", sol.cost).map_err(io)?;
-        writeln!(out, "final time    {final_time}").map_err(io)?;
-        for (n, v) in &objective {
-            writeln!(out, "objective     {n} = {v}").map_err(io)?;
-        }
-        for (n, v) in names.iter().zip(&sol.constraints) {
-            writeln!(out, "terminal      {n} = {v:e}").map_err(io)?;
-        }
-        if !sol.switches.is_empty() {
-            writeln!(out, "switch times  {:?}", sol.switches).map_err(io)?;
-        }
-        writeln!(out, "optimality    {:e}", sol.optimality).map_err(io)?;
+    let mut obj = Map::new();
+    for (n, v) in &bench.objective(&sol) {
+        obj.insert((*n).to_string(), json!(v));
     }
-    match failure {
-        Some(msg) => Err(solve_error(name, msg)),
-        None => Ok(()),
-    }
+    let json = json!({
+        "problem": name,
+        "converged": sol.converged,
+        "interrupted": sol.interrupted,
+        "iterations": sol.iterations,
+        "wall_s": sol.wall_s,
+        "cost": sol.cost,
+        "final_time_s": bench.final_time(&sol),
+        "terminal": Value::Object(terminal),
+        "switch_times_s": sol.switches,
+        "optimality": sol.optimality,
+        "objective": Value::Object(obj),
+        "failure": failure,
+        "output": output.map(|p| p.display().to_string()),
+    });
+    let mut history = crate::histories::benchmarks::benchmark_history(bench.as_ref(), &sol)
+        .map_err(|e| output_error(output, e))?;
+    finish_history(&mut history, &json, output)?;
+    Ok(ProblemRun {
+        interrupted: sol.interrupted,
+        solution: sol,
+        json,
+        history,
+        failure,
+    })
 }
 
-fn leg_json(s: &crate::legs::LegSummary, output: Option<&str>) -> Value {
+/// The `--json` object of a leg (without `previous_leg`).
+pub fn leg_json(s: &LegSummary, output: Option<&str>) -> Value {
     let mut fs = Map::new();
     for (n, v) in &s.final_state {
         fs.insert((*n).to_string(), json!(v));
@@ -161,6 +341,7 @@ fn leg_json(s: &crate::legs::LegSummary, output: Option<&str>) -> Value {
     json!({
         "leg": s.leg,
         "converged": s.converged,
+        "interrupted": s.solution.interrupted,
         "iterations": s.iterations,
         "wall_s": s.wall_s,
         "cost_lb": s.cost_lb,
@@ -174,8 +355,85 @@ fn leg_json(s: &crate::legs::LegSummary, output: Option<&str>) -> Value {
         "optimality": s.optimality,
         "switch_times_s": Vec::<f64>::new(),
         "failure": s.failure,
+        "fallback": s.fallback,
         "output": output,
     })
+}
+
+fn io_error(e: std::io::Error) -> CliError {
+    CliError::Io {
+        path: "<stdout>".into(),
+        source: e,
+    }
+}
+
+/// The one-line message of an interrupted solve.
+fn interrupted_message(what: &str, iterations: usize, output: Option<&Path>) -> CliError {
+    CliError::Invalid(format!(
+        "interrupted: {what} stopped by Ctrl-C after {iterations} iterations; best iterate reported{}",
+        output.map_or(String::new(), |p| format!(
+            ", history written to {}",
+            p.display()
+        ))
+    ))
+}
+
+/// Run `hsv solve`.
+pub fn run(args: SolveArgs, out: &mut dyn Write) -> Result<(), CliError> {
+    if let Some(leg) = args.leg {
+        return run_leg(leg, &args, out);
+    }
+    let name = args.problem.as_deref().unwrap_or_default();
+    let mut observer = StopOnFlag::new(stop_flag(), |_: &IterationRecord| {});
+    let run = solve_problem(name, args.output.as_deref(), &mut observer)?;
+    let sol = &run.solution;
+    if args.json {
+        writeln!(out, "{}", run.json).map_err(io_error)?;
+    } else {
+        let bench = hsv_problems::by_name(name).expect("solved above");
+        writeln!(out, "problem       {name}").map_err(io_error)?;
+        writeln!(out, "initial guess {}", bench.guess_description()).map_err(io_error)?;
+        writeln!(out, "converged     {}", sol.converged).map_err(io_error)?;
+        if sol.interrupted {
+            writeln!(out, "interrupted   true").map_err(io_error)?;
+        }
+        writeln!(out, "iterations    {}", sol.iterations).map_err(io_error)?;
+        writeln!(
+            out,
+            "evaluations   {} f, {} Jacobians",
+            sol.fevals, sol.jevals
+        )
+        .map_err(io_error)?;
+        writeln!(out, "wall time     {:.4} s", sol.wall_s).map_err(io_error)?;
+        writeln!(out, "cost          {}", sol.cost).map_err(io_error)?;
+        writeln!(out, "final time    {}", bench.final_time(sol)).map_err(io_error)?;
+        for (n, v) in &bench.objective(sol) {
+            writeln!(out, "objective     {n} = {v}").map_err(io_error)?;
+        }
+        for (n, v) in bench.constraint_names().iter().zip(&sol.constraints) {
+            writeln!(out, "terminal      {n} = {v:e}").map_err(io_error)?;
+        }
+        if !sol.switches.is_empty() {
+            writeln!(out, "switch times  {:?}", sol.switches).map_err(io_error)?;
+        }
+        writeln!(out, "optimality    {:e}", sol.optimality).map_err(io_error)?;
+        if let Some(p) = &args.output {
+            writeln!(out, "output        {}", p.display()).map_err(io_error)?;
+        }
+    }
+    if run.interrupted {
+        return Err(interrupted_message(
+            &format!("solve --problem {name}"),
+            sol.iterations,
+            args.output.as_deref(),
+        ));
+    }
+    match run.failure {
+        Some(msg) => Err(CliError::Invalid(format!(
+            "solve --problem {name}: {msg}; best iterate reported"
+        ))),
+        None => Ok(()),
+    }
 }
 
 /// `hsv solve --leg N CONFIG`: validate the config, solve (the previous leg
@@ -186,15 +444,10 @@ fn run_leg(leg: u32, args: &SolveArgs, out: &mut dyn Write) -> Result<(), CliErr
         .config
         .as_ref()
         .ok_or_else(|| CliError::Invalid(format!("solve --leg {leg}: CONFIG is required")))?;
-    let cfg = crate::config::LegConfig::load(path).map_err(|e| CliError::Invalid(e.to_string()))?;
-    if cfg.leg != leg {
-        return Err(CliError::Invalid(format!(
-            "{}: field `leg` = {} but --leg {leg} was asked for",
-            cfg.file, cfg.leg
-        )));
-    }
+    let cfg = LegConfig::load(path).map_err(|e| CliError::Invalid(e.to_string()))?;
+    let text = std::fs::read_to_string(path).unwrap_or_default();
     let tty = std::io::stderr().is_terminal();
-    let mut progress = crate::legs::Progress(|r: &hsv_tpbvp::IterationRecord| {
+    let mut observer = StopOnFlag::new(stop_flag(), |r: &IterationRecord| {
         if tty && r.iteration.is_multiple_of(10) {
             eprint!(
                 "\r iter {:5}  cost {:12.3} lb  violation {:9.3e}  optimality {:9.3e}  t_f {:8.2} s  {:7.2} s   ",
@@ -202,63 +455,74 @@ fn run_leg(leg: u32, args: &SolveArgs, out: &mut dyn Write) -> Result<(), CliErr
             );
         }
     });
-    let (setup, sum) = crate::legs::solve_config_with_setup(cfg, &mut progress)
-        .map_err(|e| CliError::Invalid(e.to_string()))?;
+    let asked = format!("--leg {leg}");
+    let result = solve_leg(
+        cfg,
+        Some((leg, &asked)),
+        &text,
+        args.output.as_deref(),
+        &mut observer,
+    );
     if tty {
         eprintln!();
     }
-    let mut written = None;
-    if let Some(out_path) = &args.output {
-        let text = std::fs::read_to_string(path).unwrap_or_default();
-        let h = crate::legs::history(&setup.problem, &sum, &text)
-            .map_err(|e| CliError::Invalid(format!("{}: {e}", out_path.display())))?;
-        crate::histories::write_mcap(out_path, &h)
-            .map_err(|e| CliError::Invalid(format!("{}: {e}", out_path.display())))?;
-        written = Some(out_path.display().to_string());
-    }
-    let io = |e: std::io::Error| CliError::Io {
-        path: "<stdout>".into(),
-        source: e,
-    };
-    if args.json {
-        let mut v = leg_json(&sum, written.as_deref());
-        if let Some(prev) = &sum.previous {
-            v["previous_leg"] = leg_json(prev, None);
+    let run = match result {
+        Ok(run) => run,
+        // Ctrl-C while the previous leg was being solved on the way: the leg
+        // library reports it as a previous leg that did not converge
+        Err(RunError::Leg(LegError::Solve { .. })) if stop_flag().load(Ordering::Relaxed) => {
+            return Err(CliError::Invalid(format!(
+                "interrupted: solve --leg {leg} stopped by Ctrl-C while solving the previous leg; nothing written"
+            )));
         }
-        writeln!(out, "{v}").map_err(io)?;
+        Err(e) => return Err(e.into()),
+    };
+    let sum = &run.summary;
+    if args.json {
+        writeln!(out, "{}", run.json).map_err(io_error)?;
     } else {
         let mut legs = vec![];
         if let Some(p) = &sum.previous {
             legs.push(p.as_ref());
         }
-        legs.push(&sum);
+        legs.push(sum);
         for s in legs {
-            writeln!(out, "leg           {}", s.leg).map_err(io)?;
-            writeln!(out, "converged     {}", s.converged).map_err(io)?;
-            writeln!(out, "iterations    {}", s.iterations).map_err(io)?;
-            writeln!(out, "wall time     {:.3} s", s.wall_s).map_err(io)?;
-            writeln!(out, "propellant    {:.1} lb", s.propellant_lb).map_err(io)?;
-            writeln!(out, "cost          {:.3} lb", s.cost_lb).map_err(io)?;
-            writeln!(out, "final time    {:.3} s", s.final_time_s).map_err(io)?;
-            for (n, v) in &s.terminal {
-                writeln!(out, "terminal      {n} = {v:.4e}").map_err(io)?;
+            writeln!(out, "leg           {}", s.leg).map_err(io_error)?;
+            writeln!(out, "converged     {}", s.converged).map_err(io_error)?;
+            if s.solution.interrupted {
+                writeln!(out, "interrupted   true").map_err(io_error)?;
             }
-            writeln!(out, "q max         {:.3} psf", s.q_max_psf).map_err(io)?;
-            writeln!(out, "altitude min  {:.1} ft", s.altitude_min_ft).map_err(io)?;
+            writeln!(out, "iterations    {}", s.iterations).map_err(io_error)?;
+            writeln!(out, "wall time     {:.3} s", s.wall_s).map_err(io_error)?;
+            writeln!(out, "propellant    {:.1} lb", s.propellant_lb).map_err(io_error)?;
+            writeln!(out, "cost          {:.3} lb", s.cost_lb).map_err(io_error)?;
+            writeln!(out, "final time    {:.3} s", s.final_time_s).map_err(io_error)?;
+            for (n, v) in &s.terminal {
+                writeln!(out, "terminal      {n} = {v:.4e}").map_err(io_error)?;
+            }
+            writeln!(out, "q max         {:.3} psf", s.q_max_psf).map_err(io_error)?;
+            writeln!(out, "altitude min  {:.1} ft", s.altitude_min_ft).map_err(io_error)?;
             writeln!(
                 out,
                 "q within 5psf {:.4} of the leg time",
                 s.q_within_5psf_fraction
             )
-            .map_err(io)?;
+            .map_err(io_error)?;
             for (n, v) in &s.final_state {
-                writeln!(out, "final         {n} = {v}").map_err(io)?;
+                writeln!(out, "final         {n} = {v}").map_err(io_error)?;
             }
-            writeln!(out, "optimality    {:e}", s.optimality).map_err(io)?;
+            writeln!(out, "optimality    {:e}", s.optimality).map_err(io_error)?;
         }
-        if let Some(w) = &written {
-            writeln!(out, "output        {w}").map_err(io)?;
+        if let Some(w) = &args.output {
+            writeln!(out, "output        {}", w.display()).map_err(io_error)?;
         }
+    }
+    if run.interrupted {
+        return Err(interrupted_message(
+            &format!("solve --leg {leg}"),
+            sum.iterations,
+            args.output.as_deref(),
+        ));
     }
     match &sum.failure {
         Some(msg) => Err(CliError::Invalid(format!(

@@ -8,9 +8,12 @@
 //! | `orbit-raising` | `r`, `theta_rad`, `u`, `v` | `phi_rad` | - | t (canonical) |
 //! | `double-integrator-switch` | `x`, `v` | - | `u` (phase control +1, 0, -1) | t |
 //! | `min-time-climb` | `h_m`, `v_m_s`, `gamma_rad`, `m_kg`, `T_s` | `alpha_rad` | `mach`, `mass_flow_kg_s` | s T |
+//! | `shuttle-reentry`, `shuttle-reentry-heating-penalty` | `U_ft_s`, `chi_rad`, `r_ft`, `r_dot_ft_s`, `lat_rad`, `m_slug`, `lon_rad` | `cl`, `bank_rad` | `h_ft`, `v_ft_s`, `gamma_deg`, `lat_deg`, `alpha_deg`, `heat_rate_btu_ft2_s` | t |
+//! | `shuttle-reentry-heating` | as above | `s_slack` (`C_L = C_L,f(x) + s^2`), `bank_rad` | as above plus `cl` | t |
 
 use std::path::Path;
 
+use hsv_problems::shuttle_reentry::{HeatingTreatment, ShuttleReentry};
 use hsv_problems::{Benchmark, MinTimeClimb};
 use hsv_tpbvp::{Problem, Solution};
 use serde_json::{Map, Value, json};
@@ -107,6 +110,68 @@ impl ChannelSource for Climb {
     }
 }
 
+/// The shuttle reentry (Dickmanns model states): Betts' variables, angle of attack and heating
+/// rate as derived channels; with the boundary-arc treatment the solver's first control is the
+/// slack `s` and the lift coefficient is derived too.
+struct Shuttle(ShuttleReentry);
+
+impl ChannelSource for Shuttle {
+    fn state_names(&self) -> Vec<String> {
+        strings(&[
+            "U_ft_s",
+            "chi_rad",
+            "r_ft",
+            "r_dot_ft_s",
+            "lat_rad",
+            "m_slug",
+            "lon_rad",
+        ])
+    }
+    fn control_names(&self) -> Vec<String> {
+        match self.0.heating {
+            HeatingTreatment::BoundaryArc => strings(&["s_slack", "bank_rad"]),
+            _ => strings(&["cl", "bank_rad"]),
+        }
+    }
+    fn derived_names(&self) -> Vec<String> {
+        let mut d = strings(&[
+            "h_ft",
+            "v_ft_s",
+            "gamma_deg",
+            "lat_deg",
+            "alpha_deg",
+            "heat_rate_btu_ft2_s",
+        ]);
+        if self.0.heating == HeatingTreatment::BoundaryArc {
+            d.push("cl".into());
+        }
+        d
+    }
+    fn derived(
+        &self,
+        _t: f64,
+        x: &[f64],
+        u: &[f64],
+        _phase: usize,
+        out: &mut [f64],
+    ) -> Result<(), String> {
+        let b = self
+            .0
+            .shuttle
+            .betts(&hsv_dynamics::dickmanns::State::from_column_slice(x));
+        out[0] = b[0];
+        out[1] = b[3];
+        out[2] = b[4].to_degrees();
+        out[3] = b[2].to_degrees();
+        out[4] = self.0.alpha_deg(x, u);
+        out[5] = self.0.heat_rate(x, u);
+        if self.0.heating == HeatingTreatment::BoundaryArc {
+            out[6] = self.0.lift_coefficient(x, u);
+        }
+        Ok(())
+    }
+}
+
 /// The channel source of benchmark `name` (one of [`hsv_problems::NAMES`]).
 pub fn channels(name: &str) -> Option<Box<dyn ChannelSource>> {
     let fixed = |states, controls, scale_state| -> Option<Box<dyn ChannelSource>> {
@@ -124,6 +189,15 @@ pub fn channels(name: &str) -> Option<Box<dyn ChannelSource>> {
         "min-time-climb" => MinTimeClimb::dymos()
             .ok()
             .map(|p| Box::new(Climb(p)) as Box<dyn ChannelSource>),
+        "shuttle-reentry" => ShuttleReentry::betts()
+            .ok()
+            .map(|p| Box::new(Shuttle(p)) as Box<dyn ChannelSource>),
+        "shuttle-reentry-heating" => ShuttleReentry::betts_heating_limited()
+            .ok()
+            .map(|p| Box::new(Shuttle(p)) as Box<dyn ChannelSource>),
+        "shuttle-reentry-heating-penalty" => ShuttleReentry::betts_heating_penalty()
+            .ok()
+            .map(|p| Box::new(Shuttle(p)) as Box<dyn ChannelSource>),
         _ => None,
     }
 }

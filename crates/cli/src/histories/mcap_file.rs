@@ -210,7 +210,9 @@ fn iteration_json(r: &IterationRecord) -> Value {
     })
 }
 
-fn summary_json(h: &History) -> Value {
+/// The `/summary` message of a history's MCAP file as JSON (the layout of
+/// docs/MCAP.md); the Python reader returns the same object.
+pub fn summary_json(h: &History) -> Value {
     let s = &h.summary;
     let mut terminal = Map::new();
     for t in &s.terminal {

@@ -9,8 +9,22 @@ use hsv_dynamics::units::{G0_FT_S2, rad_to_deg};
 use super::problem::LegProblem;
 use crate::histories::ChannelSource;
 
+/// State channel names, in the order of the augmented state `x` of
+/// [`LegProblem`] (the next leg starts from these: `[start] previous_leg_mcap`).
+pub const STATES: [&str; 9] = [
+    "radius_ft",
+    "longitude_rad",
+    "latitude_rad",
+    "v_north_ft_s",
+    "v_east_ft_s",
+    "v_down_ft_s",
+    "mass_slug",
+    "alpha_rad",
+    "throttle_control",
+];
+
 /// Derived channel names, in the order [`ChannelSource::derived`] fills them.
-pub const DERIVED: [&str; 21] = [
+pub const DERIVED: [&str; 22] = [
     "altitude_ft",
     "mach",
     "q_psf",
@@ -32,26 +46,22 @@ pub const DERIVED: [&str; 21] = [
     "speed_ft_s",
     "inertial_speed_ft_s",
     "propellant_lb",
+    "alpha_command_deg",
 ];
 
 impl ChannelSource for LegProblem {
     fn state_names(&self) -> Vec<String> {
-        [
-            "radius_ft",
-            "longitude_rad",
-            "latitude_rad",
-            "v_north_ft_s",
-            "v_east_ft_s",
-            "v_down_ft_s",
-            "mass_slug",
-            "alpha_rad",
-            "throttle_control",
-        ]
-        .map(String::from)
-        .to_vec()
+        STATES.map(String::from).to_vec()
     }
     fn control_names(&self) -> Vec<String> {
-        ["throttle_control_command", "alpha_command_rad"]
+        // with the Q-hold loop the solver's alpha control is the feed-forward
+        // around it; the full command is the derived `alpha_command_deg`
+        let alpha = if self.q_hold_on() {
+            "alpha_feedforward_rad"
+        } else {
+            "alpha_command_rad"
+        };
+        ["throttle_control_command", alpha]
             .map(String::from)
             .to_vec()
     }
@@ -62,7 +72,7 @@ impl ChannelSource for LegProblem {
         &self,
         _t: f64,
         x: &[f64],
-        _u: &[f64],
+        u: &[f64],
         _phase: usize,
         out: &mut [f64],
     ) -> Result<(), String> {
@@ -92,6 +102,7 @@ impl ChannelSource for LegProblem {
             v,
             d.inertial_speed_ft_s,
             self.propellant_lb(x),
+            rad_to_deg(self.alpha_command(x, u)),
         ];
         out.copy_from_slice(&vals);
         Ok(())

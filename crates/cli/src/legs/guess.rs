@@ -150,8 +150,15 @@ impl GuessSchedule {
         let mut t = 0.0;
         let mut hist: Vec<[f64; 2]> = Vec::new();
         let mut k = [[0.0; 9]; 4];
+        // the solver's controls: with the Q-hold loop on, the alpha control is
+        // the feed-forward around it (LegProblem::feedforward_alpha)
+        let control = |t: f64, x: &[f64; 9]| {
+            let mut u = self.command(p, t, x);
+            u[1] = p.feedforward_alpha(x, u[1]);
+            u
+        };
         let f = |t: f64, x: &[f64; 9], out: &mut [f64; 9]| {
-            let u = self.command(p, t, x);
+            let u = control(t, x);
             p.dynamics(t, x, &u, 0, out);
         };
         let fail = |x: &[f64; 9], t: f64| GuessError::Unreachable {
@@ -162,7 +169,7 @@ impl GuessSchedule {
             t,
         };
         loop {
-            hist.push(self.command(p, t, &x));
+            hist.push(control(t, &x));
             if p.cutoff(t, &x) >= 0.0 {
                 break;
             }

@@ -2,11 +2,13 @@
 //! vehicle (tables, interpolation choice) -> 7-state trimmed model ->
 //! [`LegProblem`] -> guess from the config's schedules -> `hsv_tpbvp::solve`
 //! -> [`LegSummary`]. Leg 2 starts from the end state of leg 1, solved on the
-//! way (`[start] previous_leg_config`) or given as `[initial_state]`.
+//! way (`[start] previous_leg_config`), read from its MCAP history (`[start]
+//! previous_leg_mcap`) or given as `[initial_state]`.
 //! Formulation, treatment of dQ/dt and measured results: docs/LEGS.md.
 
 pub mod channels;
 pub mod guess;
+pub mod leg3;
 pub mod problem;
 
 use std::path::Path;
@@ -107,6 +109,9 @@ pub struct LegSummary {
     pub x_final: [f64; 9],
     /// Solver failure message when the best iterate is reported.
     pub failure: Option<String>,
+    /// Set when the quasi-Newton solve failed and the leg was solved again
+    /// by steepest descent (what happened to the first attempt).
+    pub fallback: Option<String>,
     /// The solver's solution (grid histories).
     pub solution: Solution,
     /// The previous leg, when it was solved on the way.
@@ -273,11 +278,18 @@ pub fn setup(cfg: LegConfig, observer: &mut dyn Observer) -> Result<LegSetup, Le
         x[7] = alpha0;
         x[8] = phi0.max(0.0).sqrt();
         x
+    } else if let Some(mcap) = cfg
+        .start
+        .as_ref()
+        .and_then(|s| s.previous_leg_mcap.as_ref())
+    {
+        start_from_mcap(&cfg, &cfg.dir.join(mcap))?
     } else {
         let prev = cfg
             .start
             .as_ref()
-            .map(|s| cfg.dir.join(&s.previous_leg_config))
+            .and_then(|s| s.previous_leg_config.as_ref())
+            .map(|s| cfg.dir.join(s))
             .expect("validated: leg 2 has [initial_state] or [start]");
         let pcfg = LegConfig::load(&prev)?;
         if pcfg.leg + 1 != cfg.leg {
@@ -310,7 +322,7 @@ pub fn setup(cfg: LegConfig, observer: &mut dyn Observer) -> Result<LegSetup, Le
         previous = Some(Box::new(sum));
         x
     };
-    let problem = LegProblem::new(
+    let mut problem = LegProblem::new(
         model,
         cfg.leg,
         x0,
@@ -322,7 +334,16 @@ pub fn setup(cfg: LegConfig, observer: &mut dyn Observer) -> Result<LegSetup, Le
         phi_max,
         cfg.solver.max_time_s,
         [cfg.solver.tol_q_psf, cfg.solver.tol_qdot_psf_s],
+    )
+    .with_q_hold(
+        deg_to_rad(cfg.controls.q_hold_kp_deg_per_psf),
+        deg_to_rad(cfg.controls.q_hold_kd_deg_per_psf_s),
     );
+    problem.alpha_min_rad = cfg.controls.alpha_min_deg.map(deg_to_rad);
+    problem.control_scales = [
+        cfg.solver.scale_throttle_control,
+        deg_to_rad(cfg.solver.scale_alpha_deg),
+    ];
     let guess = sched
         .build(&problem, cfg.solver.intervals)
         .map_err(|source| LegError::Guess {
@@ -337,6 +358,55 @@ pub fn setup(cfg: LegConfig, observer: &mut dyn Observer) -> Result<LegSetup, Le
         options,
         previous,
     })
+}
+
+/// The end state of a previous leg from its MCAP history (the last sample of
+/// the trajectory topic).
+fn start_from_mcap(cfg: &LegConfig, path: &Path) -> Result<[f64; 9], LegError> {
+    let field = "start.previous_leg_mcap";
+    let bad = |message: String| -> LegError {
+        ConfigError::Invalid {
+            file: cfg.file.clone(),
+            field: field.into(),
+            message,
+        }
+        .into()
+    };
+    let h = crate::histories::read_mcap(path).map_err(|e| {
+        bad(format!(
+            "{}: {}",
+            path.display(),
+            e.to_string().replace('\n', " ")
+        ))
+    })?;
+    if h.is_empty() {
+        return Err(bad(format!(
+            "{}: the trajectory has no samples",
+            path.display()
+        )));
+    }
+    let last = h.final_state();
+    let mut x = [0.0; 9];
+    for (i, n) in channels::STATES.iter().enumerate() {
+        x[i] = last
+            .iter()
+            .find(|s| s.name == *n)
+            .map(|s| s.value)
+            .ok_or_else(|| {
+                bad(format!(
+                    "{}: no state channel `{n}` (not a leg-{} history of hsv solve)",
+                    path.display(),
+                    cfg.leg - 1
+                ))
+            })?;
+    }
+    if !x.iter().all(|v| v.is_finite()) {
+        return Err(bad(format!(
+            "{}: the last state is not finite",
+            path.display()
+        )));
+    }
+    Ok(x)
 }
 
 /// Q statistics over a solution's grid: (max Q, share of time within 5 psf of Q_D).
@@ -384,7 +454,26 @@ pub fn named_state(p: &LegProblem, x: &[f64]) -> Vec<(&'static str, f64)> {
 /// Solve a prepared leg.
 pub fn solve_setup(setup: &LegSetup, observer: &mut dyn Observer) -> Result<LegSummary, LegError> {
     let p = &setup.problem;
-    let (sol, failure) = match hsv_tpbvp::solve(p, setup.guess.clone(), &setup.options, observer) {
+    let t0 = std::time::Instant::now();
+    let first = hsv_tpbvp::solve(p, setup.guess.clone(), &setup.options, observer);
+    // L-BFGS reaches better leg-1 minima but its path is sensitive to
+    // last-bit changes; when its step control collapses, the leg is solved
+    // again from the guess by the seed's steepest descent (docs/LEGS.md)
+    let mut fallback = None;
+    let first = match first {
+        Err(SolveError::StepFailure {
+            iteration, cause, ..
+        }) if setup.options.quasi_newton > 0 => {
+            fallback = Some(format!(
+                "quasi-Newton solve stopped at iteration {iteration} ({cause}); solved again by steepest descent"
+            ));
+            let mut o = setup.options.clone();
+            o.quasi_newton = 0;
+            hsv_tpbvp::solve(p, setup.guess.clone(), &o, observer)
+        }
+        r => r,
+    };
+    let (sol, failure) = match first {
         Ok(s) => (s, None),
         Err(SolveError::StepFailure {
             best,
@@ -415,7 +504,7 @@ pub fn solve_setup(setup: &LegSetup, observer: &mut dyn Observer) -> Result<LegS
         leg: p.leg,
         converged: sol.converged,
         iterations: sol.iterations,
-        wall_s: sol.wall_s,
+        wall_s: t0.elapsed().as_secs_f64(),
         cost_lb: sol.cost,
         propellant_lb: p.propellant_lb(&x_final),
         final_time_s: sol.final_time,
@@ -432,6 +521,7 @@ pub fn solve_setup(setup: &LegSetup, observer: &mut dyn Observer) -> Result<LegS
         optimality: sol.optimality / p.cost_ref_lb,
         x_final,
         failure,
+        fallback,
         solution: sol,
         previous: None,
     })
@@ -495,5 +585,11 @@ pub fn history(
         fs.insert((*n).to_string(), serde_json::json!(v));
     }
     e.insert("final_state".into(), serde_json::Value::Object(fs));
+    // the G&C report (docs/REPORT.md), made with the vehicle the leg flew
+    let report = match crate::report::GncReport::from_history(&h, &p.model.vehicle) {
+        Ok(r) => r.to_json(),
+        Err(err) => serde_json::json!({ "error": err.to_string() }),
+    };
+    h.summary.extra.insert("gnc_report".into(), report);
     Ok(h)
 }

@@ -25,8 +25,10 @@
 //!   the solver's inequality penalty on `c = (Q - Q_D)/1 psf` with its gain
 //!   schedule; leg 2: `L_2 = K_Q (Q - Q_D)^2` (Eq V.107) as running cost;
 //! * both: `K_s (((alpha_c - alpha)/1 deg)^2 + ((u_a,c - u_a)/0.1)^2)` [lb/s]
-//!   (small control smoothing) and a penalty on `Phi_a > Phi_max`; leg 1
-//!   also penalises altitude below the runway (`h < 0`, per ft).
+//!   (small control smoothing), a penalty on `Phi_a > Phi_max` and,
+//!   when configured, on the flown alpha below the aero data's lowest alpha
+//!   (`controls.alpha_min_deg`, per 0.1 deg); leg 1 also penalises altitude
+//!   below the runway (`h < 0`, per ft).
 //! * cutoff `Omega = (V^2 - V_targ^2)/V_targ^2` on the air-relative speed
 //!   (Eqs V.93-V.94; no wind, so air-relative = Earth-relative).
 //!
@@ -35,8 +37,8 @@
 use std::cell::RefCell;
 
 use hsv_dynamics::EvalContext;
-use hsv_dynamics::derived::qdot7;
-use hsv_dynamics::model7::{Control7, Model7, State7};
+use hsv_dynamics::derived::{qdot7, qdot7_of_eval, qdot7_of_rates};
+use hsv_dynamics::model7::{Control7, Eval7, Model7, State7};
 use hsv_dynamics::units::G0_FT_S2;
 use hsv_dynamics::vehicle::Vehicle;
 use hsv_tpbvp::{Problem, Scales};
@@ -54,6 +56,10 @@ pub const UA_REF: f64 = 0.1;
 pub const GROUND_PEN_SCALE_FT: f64 = 1.0;
 /// Scale of the equivalence-ratio penalty `c = (Phi_a - Phi_max)/PHI_PEN_SCALE`.
 pub const PHI_PEN_SCALE: f64 = 0.01;
+/// Scale of the angle-of-attack floor penalty `c = (alpha_min - alpha)/ALPHA_PEN_SCALE_RAD`
+/// [rad] (0.1 deg: with the penalty tolerance of 1-2 units alpha stays within
+/// 0.1-0.2 deg of the aero data's lowest alpha).
+pub const ALPHA_PEN_SCALE_RAD: f64 = 0.1 * std::f64::consts::PI / 180.0;
 
 /// Ascent leg 1 or 2 as a [`Problem`].
 #[derive(Debug)]
@@ -85,6 +91,15 @@ pub struct LegProblem {
     pub cost_ref_lb: f64,
     /// Reference duration [s].
     pub time_ref_s: f64,
+    /// Dynamic-pressure hold feedback gains `(k_p [rad/psf], k_d [rad/(psf/s)])`
+    /// (zero: off). See [`LegProblem::q_hold`].
+    pub q_hold: [f64; 2],
+    /// Reference sizes of the controls `(u_a [-], alpha [rad])` for the
+    /// solver's weighting and trust radius.
+    pub control_scales: [f64; 2],
+    /// Lowest flown angle of attack [rad] (penalised below; `None`: no floor).
+    /// Defaults to none; the configs set the aero data's lowest alpha.
+    pub alpha_min_rad: Option<f64>,
 }
 
 impl LegProblem {
@@ -118,7 +133,80 @@ impl LegProblem {
             tol,
             cost_ref_lb: if leg == 1 { 2.0e4 } else { 1.0e5 },
             time_ref_s: if leg == 1 { 100.0 } else { 500.0 },
+            q_hold: [0.0; 2],
+            control_scales: [0.05, 0.01],
+            alpha_min_rad: None,
         }
+    }
+
+    /// Enable the dynamic-pressure hold feedback (leg 2) with gains
+    /// `k_p` [rad/psf] and `k_d` [rad/(psf/s)].
+    pub fn with_q_hold(mut self, k_p: f64, k_d: f64) -> Self {
+        self.q_hold = [k_p, k_d];
+        self
+    }
+
+    /// Whether the Q-hold feedback is on.
+    pub fn q_hold_on(&self) -> bool {
+        self.q_hold != [0.0, 0.0]
+    }
+
+    /// The Q-hold feedback term of the alpha command [rad]:
+    /// `g(x) = k_p (Q - Q_D) + k_d dQ/dt`, from the rates `f7` of the 7-state
+    /// model at `x` (so no extra model evaluation).
+    ///
+    /// The flown alpha follows `alpha_c = u_alpha + g(x)` through the lag, so
+    /// the solver's control `u_alpha` is a feed-forward around a stabilising
+    /// dynamic-pressure loop (a feedback-stabilised parameterisation of the
+    /// same control space: any alpha history is reached by exactly one
+    /// `u_alpha` history along its own trajectory, so the optimum is the
+    /// same; only the conditioning of the gradient problem changes: the
+    /// long-period height/phugoid response of Q to alpha, which makes the
+    /// steepest-descent iteration on leg 2 slow, is damped by the loop).
+    pub fn q_hold(&self, x: &[f64], f7: &State7) -> f64 {
+        if !self.q_hold_on() {
+            return 0.0;
+        }
+        let x7 = State7::from_column_slice(&x[..7]);
+        let (q, _) = self.q_and_grad(x);
+        self.q_hold[0] * (q - self.q_d_psf) + self.q_hold[1] * qdot7_of_rates(&self.model, &x7, f7)
+    }
+
+    /// `g(x)` of [`LegProblem::q_hold`] and its gradient over the augmented
+    /// state (9), from the model evaluation `e` at `x`.
+    fn q_hold_and_grad(&self, x: &[f64], e: &Eval7) -> (f64, [f64; N]) {
+        let x7 = State7::from_column_slice(&x[..7]);
+        let (q, qx) = self.q_and_grad(x);
+        let (qd, g10) = qdot7_of_eval(&self.model, &x7, e);
+        let [kp, kd] = self.q_hold;
+        let mut g = [0.0; N];
+        for j in 0..7 {
+            g[j] = kp * qx[j] + kd * g10[j];
+        }
+        g[7] = kp * qx[7] + kd * g10[9];
+        g[8] = kp * qx[8] + kd * g10[7];
+        (kp * (q - self.q_d_psf) + kd * qd, g)
+    }
+
+    /// The solver control `u_alpha` that commands `alpha_c` at state `x`
+    /// (subtracts the Q-hold term; identity when the hold is off).
+    pub fn feedforward_alpha(&self, x: &[f64], alpha_c: f64) -> f64 {
+        if !self.q_hold_on() {
+            return alpha_c;
+        }
+        let (x7, u7) = Self::split(x);
+        let f7 = self.model.f(&x7, &u7, &mut self.ctx.borrow_mut());
+        alpha_c - self.q_hold(x, &f7)
+    }
+
+    /// The alpha command `u_alpha + g(x)` [rad] at a state and solver control.
+    pub fn alpha_command(&self, x: &[f64], u: &[f64]) -> f64 {
+        if !self.q_hold_on() {
+            return u[1];
+        }
+        let (x7, u7) = Self::split(x);
+        let f7 = self.model.f(&x7, &u7, &mut self.ctx.borrow_mut());
+        u[1] + self.q_hold(x, &f7)
     }
 
     fn split(x: &[f64]) -> (State7, Control7) {
@@ -205,7 +293,7 @@ impl Problem for LegProblem {
         2
     }
     fn n_inequalities(&self) -> usize {
-        if self.leg == 1 { 3 } else { 1 }
+        (if self.leg == 1 { 3 } else { 1 }) + self.alpha_min_rad.is_some() as usize
     }
     fn initial_state(&self, _p: &[f64], x0: &mut [f64]) {
         x0.copy_from_slice(&self.x0);
@@ -214,7 +302,7 @@ impl Problem for LegProblem {
         let (x7, u7) = Self::split(x);
         let f7 = self.model.f(&x7, &u7, &mut self.ctx.borrow_mut());
         f[..7].copy_from_slice(f7.as_slice());
-        f[7] = (u[1] - x[7]) / self.lag_s;
+        f[7] = (u[1] + self.q_hold(x, &f7) - x[7]) / self.lag_s;
         f[8] = (u[0] - x[8]) / self.lag_s;
     }
     fn dynamics_jacobians(
@@ -236,6 +324,12 @@ impl Problem for LegProblem {
             fx[r * N + 8] = e.fu[(r, 0)];
         }
         fx[7 * N + 7] = -1.0 / self.lag_s;
+        if self.q_hold_on() {
+            let (_, gx) = self.q_hold_and_grad(x, &e);
+            for (j, gj) in gx.iter().enumerate() {
+                fx[7 * N + j] += gj / self.lag_s;
+            }
+        }
         fx[8 * N + 8] = -1.0 / self.lag_s;
         fu[7 * M + 1] = 1.0 / self.lag_s;
         fu[8 * M] = 1.0 / self.lag_s;
@@ -295,6 +389,9 @@ impl Problem for LegProblem {
             c[1] = q - self.q_d_psf;
             c[2] = (self.model.options.planet.r_ref_ft - x[0]) / GROUND_PEN_SCALE_FT;
         }
+        if let Some(a) = self.alpha_min_rad {
+            c[c.len() - 1] = (a - x[7]) / ALPHA_PEN_SCALE_RAD;
+        }
     }
     fn inequality_jacobians(
         &self,
@@ -310,6 +407,10 @@ impl Problem for LegProblem {
             let (_, qx) = self.q_and_grad(x);
             cx[N..2 * N].copy_from_slice(&qx);
             cx[2 * N] = -1.0 / GROUND_PEN_SCALE_FT;
+        }
+        if self.alpha_min_rad.is_some() {
+            let k = self.n_inequalities() - 1;
+            cx[k * N + 7] = -1.0 / ALPHA_PEN_SCALE_RAD;
         }
     }
     fn terminal_cost(&self, _t: f64, x: &[f64]) -> f64 {
@@ -344,7 +445,7 @@ impl Problem for LegProblem {
     fn scales(&self) -> Scales {
         Scales {
             states: vec![1.0e4, 1.0e-3, 1.0e-3, 1.0e3, 1.0e2, 1.0e2, 1.0e2, 0.02, 0.1],
-            controls: vec![0.05, 0.01],
+            controls: self.control_scales.to_vec(),
             constraints: self.tol.to_vec(),
             params: vec![],
             cost: self.cost_ref_lb,

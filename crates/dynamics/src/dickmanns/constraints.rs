@@ -71,65 +71,76 @@ impl Constraint {
     /// The lift coefficient on the boundary, `C(x, C_L) = 0` in `[0, C_L,max]`, and its
     /// gradient over the states (`None`: no root in the range, or C_CL = 0 there).
     pub fn boundary_cl(&self, model: &Dickmanns, x: &State) -> Option<(f64, State)> {
-        let (rho, vel) = model.density_and_air_speed(x);
-        let (grho, gvel) = model.density_and_air_speed_gradient(x);
-        let m = x[ix::M];
-        let s = model.s_ref_ft2;
         let cl_max = model.kin(x).cl_max;
-        let cl = match self {
+        let (cl, g) = match self {
             Self::NormalAcceleration { n_max, g0_ft_s2 } => {
-                2.0 * m * n_max * g0_ft_s2 / (rho * vel * vel * s)
+                let (rho, vel) = model.density_and_air_speed(x);
+                let cl = 2.0 * x[ix::M] * n_max * g0_ft_s2 / (rho * vel * vel * model.s_ref_ft2);
+                (cl, self.boundary_gradient(model, x, cl)?)
             }
-            Self::Heating(_) => {
-                // Newton on the cubic from the middle of the range, then bisection fallback.
-                let f = |c: f64| self.value_generic(s, rho, vel, m, c);
-                let (mut lo, mut hi) = (0.0, cl_max);
-                let (flo, fhi) = (f(lo), f(hi));
-                if flo * fhi > 0.0 {
-                    return None;
-                }
-                let mut c = 0.5 * (lo + hi);
-                for _ in 0..200 {
-                    let fc = f(c);
-                    if fc == 0.0 {
-                        break;
-                    }
-                    if (fc < 0.0) == (flo < 0.0) {
-                        lo = c;
-                    } else {
-                        hi = c;
-                    }
-                    let d = self.d_dcl(s, rho, vel, m, c);
-                    let cn = c - fc / d;
-                    let next = if d != 0.0 && cn >= lo && cn <= hi {
-                        cn
-                    } else {
-                        0.5 * (lo + hi)
-                    };
-                    let done = (next - c).abs() <= 4.0 * f64::EPSILON * c.abs().max(1e-3);
-                    c = next;
-                    if done {
-                        break;
-                    }
-                }
-                c
-            }
+            Self::Heating(_) => self.boundary_cl_between(model, x, 0.0, cl_max)?,
         };
         if !(0.0..=cl_max).contains(&cl) {
             return None;
         }
-        let c_cl = self.d_dcl(s, rho, vel, m, cl);
+        Some((cl, g))
+    }
+
+    /// The root of `C(x, C_L) = 0` in `[lo, hi]` (Newton safeguarded by bisection; C is
+    /// monotone in C_L for both constraints over the ranges used) and its gradient
+    /// `dC_L/dx = -C_x / C_CL` over the states. `None`: C has the same sign at both ends, or
+    /// `C_CL = 0` at the root. Unlike [`Constraint::boundary_cl`] the range is the caller's,
+    /// e.g. the whole angle-of-attack range of a problem, where the boundary C_L may be negative.
+    pub fn boundary_cl_between(
+        &self,
+        model: &Dickmanns,
+        x: &State,
+        lo: f64,
+        hi: f64,
+    ) -> Option<(f64, State)> {
+        let (rho, vel) = model.density_and_air_speed(x);
+        let m = x[ix::M];
+        let s = model.s_ref_ft2;
+        let f = |c: f64| self.value_generic(s, rho, vel, m, c);
+        let (mut lo, mut hi) = (lo, hi);
+        let (flo, fhi) = (f(lo), f(hi));
+        if flo * fhi > 0.0 || !(flo.is_finite() && fhi.is_finite()) {
+            return None;
+        }
+        let mut c = 0.5 * (lo + hi);
+        for _ in 0..200 {
+            let fc = f(c);
+            if fc == 0.0 {
+                break;
+            }
+            if (fc < 0.0) == (flo < 0.0) {
+                lo = c;
+            } else {
+                hi = c;
+            }
+            let d = self.d_dcl(s, rho, vel, m, c);
+            let cn = c - fc / d;
+            let next = if d != 0.0 && cn >= lo && cn <= hi {
+                cn
+            } else {
+                0.5 * (lo + hi)
+            };
+            let done = (next - c).abs() <= 4.0 * f64::EPSILON * c.abs().max(1e-3);
+            c = next;
+            if done {
+                break;
+            }
+        }
+        Some((c, self.boundary_gradient(model, x, c)?))
+    }
+
+    /// `dC_L/dx = -C_x / C_CL` at `(x, C_L)` (`None` if `C_CL = 0`).
+    fn boundary_gradient(&self, model: &Dickmanns, x: &State, cl: f64) -> Option<State> {
+        let (_, cx, c_cl) = self.gradient(model, x, cl);
         if c_cl == 0.0 {
             return None;
         }
-        // C_x through rho, V and m.
-        let (c_rho, c_vel, c_m) = self.partials(s, rho, vel, m, cl);
-        let mut g = State::zeros();
-        for j in 0..5 {
-            g[j] = -(c_rho * grho[j] + c_vel * gvel[j]) / c_cl;
-        }
-        g[ix::M] = -c_m / c_cl;
-        Some((cl, g))
+        Some(-cx / c_cl)
     }
 
     /// `C` and its gradients `(C_x, C_CL)` at a state and lift coefficient (analytic).

@@ -96,7 +96,9 @@
 //! # Betts' shuttle reentry
 //! [`BettsShuttle`]: the constants of `data/shuttle-reentry/` on this model (aligned path,
 //! exponential atmosphere, polar and heating rate rewritten in C_L); the problem itself is
-//! `hsv_problems::shuttle_reentry`.
+//! `hsv_problems::shuttle_reentry` (its heating limit as boundary arcs through
+//! [`Constraint::boundary_cl_between`]) and its indirect refinement, shooting on these adjoints
+//! with [`extremal`] controls, `hsv_problems::shuttle_shooting` (docs/DICKMANNS.md).
 //!
 //! # Switches (Tables 4-5)
 //! [`Switches`]: oblateness, J2, rotation, atmosphere terms, thrust terms, aligned path; the

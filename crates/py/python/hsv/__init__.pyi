@@ -1,12 +1,28 @@
 """Type stubs of the hsv package (the compiled module hsv._hsv, re-exported)."""
 
 from os import PathLike
-from typing import Literal, Sequence, TypedDict, final, overload
+from typing import Any, Callable, KeysView, Literal, Mapping, Sequence, TypedDict, final, overload
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["Table", "Vehicle", "atmosphere", "OutOfRangeWarning", "TrimWarning", "__version__"]
+__all__ = [
+    "Table",
+    "Vehicle",
+    "atmosphere",
+    "solve",
+    "solve_problem",
+    "read_mcap",
+    "Result",
+    "PROBLEMS",
+    "ConfigError",
+    "SolveError",
+    "HistoryError",
+    "OutOfRangeWarning",
+    "TrimWarning",
+    "InterruptedWarning",
+    "__version__",
+]
 
 __version__: str
 
@@ -23,6 +39,21 @@ class OutOfRangeWarning(UserWarning):
 
 class TrimWarning(UserWarning):
     """Rows of a 7-state evaluation had no elevon trim inside the deflection limits."""
+
+class InterruptedWarning(UserWarning):
+    """A solve was stopped by Ctrl-C and returned its best iterate (``result.interrupted``)."""
+
+class ConfigError(ValueError):
+    """A bad leg configuration or problem name; the message names the file and the field."""
+
+class SolveError(RuntimeError):
+    """The solver failed. ``result`` holds the best iterate when there is one (step-control
+    failure), else None."""
+
+    result: Result | None
+
+class HistoryError(ValueError):
+    """A history could not be built, or a file is not an MCAP history written by hsv."""
 
 @final
 class Table:
@@ -168,3 +199,58 @@ class Vehicle:
         """ct_ft2, isp_s and partials dct, disp (..., 3) wrt (phi, Mach, q_psf)."""
     def mass_properties(self, mass_lbm: ArrayLike) -> dict[str, _F64]:
         """iyy_slugft2, diyy_dm, x_cg_ft (aft of the MRC), dx_cg_dm at masses [lbm]."""
+
+
+# ---- solves and histories (hsv._result over hsv._hsv) ----
+
+_Path = str | PathLike[str]
+_Progress = Callable[[int, float, float, float, float], Any]
+
+PROBLEMS: tuple[str, ...]
+"""The benchmark problem names `solve_problem` accepts."""
+
+class Result:
+    """A solve's result or a history file read back: ``summary`` (the ``hsv solve --json``
+    keys), ``histories`` (channel -> array, ``time_s``, ``phase`` and every channel),
+    ``channels`` (group -> names), ``iterations`` (field -> array), ``mcap_summary`` (the
+    MCAP ``/summary`` message), ``output`` (the MCAP path or None)."""
+
+    summary: dict[str, Any]
+    histories: dict[str, NDArray[Any]]
+    channels: dict[str, list[str]]
+    iterations: dict[str, NDArray[Any]]
+    mcap_summary: dict[str, Any]
+    output: str | None
+    @property
+    def interrupted(self) -> bool: ...
+    @property
+    def converged(self) -> bool: ...
+    def __getitem__(self, name: str) -> NDArray[Any]: ...
+    def __contains__(self, name: object) -> bool: ...
+    def keys(self) -> KeysView[str]: ...
+    def to_pandas(self, what: Literal["histories", "iterations"] = "histories") -> Any:
+        """A pandas DataFrame of the histories or of the iteration record."""
+
+def solve(
+    config: _Path | Mapping[str, Any],
+    *,
+    leg: int | None = None,
+    progress: _Progress | None = None,
+    output: _Path | None = None,
+) -> Result:
+    """Solve an ascent leg as ``hsv solve --leg N CONFIG [-o OUTPUT]``: config is a path,
+    TOML text (a str with newlines) or a dict. ``progress(iteration, cost, violation,
+    optimality, wall_s)`` is called at most every 0.2 s. Ctrl-C returns the best iterate with
+    ``result.interrupted`` (and an InterruptedWarning). Raises ConfigError, OSError,
+    SolveError (``err.result`` holds the best iterate of a step-control failure)."""
+
+def solve_problem(
+    name: str,
+    *,
+    progress: _Progress | None = None,
+    output: _Path | None = None,
+) -> Result:
+    """Solve a benchmark problem (one of PROBLEMS) as ``hsv solve --problem NAME``."""
+
+def read_mcap(path: _Path) -> Result:
+    """Read a history file written by ``hsv solve -o OUT.mcap`` (the Rust reader)."""

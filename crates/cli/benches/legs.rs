@@ -1,0 +1,52 @@
+//! Full leg solves (issue 5 speed goal: each leg converged in under 2 s on
+//! the 2-core development machine). Run with
+//! `cargo bench -p hsv-cli --bench legs`; figures in docs/BENCHMARKS.md.
+//!
+//! * `leg1_solve`: `data/cases/leg1.toml` from its guess to convergence;
+//! * `leg2_solve`: `data/cases/leg2.toml` from its guess (leg 1 solved once,
+//!   outside the timing) to convergence.
+//!
+//! Both are whole solves (guess flight included for leg 1), so the sample
+//! count is small.
+
+use std::path::Path;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use hsv_cli::config::LegConfig;
+use hsv_cli::legs;
+
+fn case(name: &str) -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../data/cases")
+        .join(name)
+}
+
+fn bench_legs(c: &mut Criterion) {
+    let mut g = c.benchmark_group("legs");
+    g.sample_size(10);
+    g.bench_function("leg1_solve", |b| {
+        b.iter(|| {
+            let cfg = LegConfig::load(&case("leg1.toml")).unwrap();
+            let s = legs::solve_config(cfg, &mut ()).unwrap();
+            assert!(s.converged);
+            s.propellant_lb
+        })
+    });
+    let setup = legs::setup(LegConfig::load(&case("leg2.toml")).unwrap(), &mut ()).unwrap();
+    g.bench_function("leg2_solve", |b| {
+        b.iter(|| {
+            let s = legs::solve_setup(&setup, &mut ()).unwrap();
+            assert!(s.converged);
+            s.propellant_lb
+        })
+    });
+    g.finish();
+}
+
+criterion_group! {
+    name = benches;
+    // no plots: criterion's plotters backend needs system fonts, which this machine lacks
+    config = Criterion::default().without_plots();
+    targets = bench_legs
+}
+criterion_main!(benches);

@@ -1,0 +1,420 @@
+//! Ascent leg 3 (issue 5): the shipped case parses and validates (bad
+//! fields named), the problem's Jacobians against finite differences
+//! (hsv-fdcheck) in all three engine phases, the adjoint gradients (controls
+//! and both switch times) against finite differences of forward sweeps, the
+//! terminal targets reached from the guidance-law guess, and the full
+//! two-stage solve against the proof targets.
+//! Run with `cargo test -p hsv-cli --release --test leg3` (add `-- --ignored`
+//! for the full solve).
+
+use std::path::{Path, PathBuf};
+
+use hsv_cli::config::InitialState;
+use hsv_cli::legs::leg3::{self, Leg3Section, Leg3Setup, N};
+use hsv_dynamics::atmosphere::Atmosphere;
+use hsv_dynamics::check::steps7;
+use hsv_dynamics::model7::State7;
+use hsv_dynamics::vehicle::Vehicle;
+use hsv_tpbvp::{Guess, Method, Problem, Sweep, sweep_once};
+
+fn case() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/cases/leg3.toml")
+}
+
+/// `[initial_state]` and `[leg3]` of a case text.
+fn parse_case(text: &str) -> Result<(InitialState, Leg3Section), String> {
+    let doc: toml::Table = toml::from_str(text).map_err(|e| e.to_string())?;
+    let s: InitialState = doc["initial_state"]
+        .clone()
+        .try_into()
+        .map_err(|e: toml::de::Error| e.to_string())?;
+    let sec: Leg3Section = doc["leg3"]
+        .clone()
+        .try_into()
+        .map_err(|e: toml::de::Error| e.to_string())?;
+    sec.validate("leg3.toml").map_err(|e| e.to_string())?;
+    Ok((s, sec))
+}
+
+fn load_case() -> (InitialState, Leg3Section) {
+    parse_case(&std::fs::read_to_string(case()).unwrap()).unwrap()
+}
+
+fn setup_with(sec: &Leg3Section) -> Leg3Setup {
+    let (s, _) = load_case();
+    let x0 = leg3::initial_state_from(&s, sec);
+    leg3::setup(Vehicle::winged_cone(), Atmosphere::default(), x0, sec).unwrap()
+}
+
+fn forward(p: &dyn Problem, g: &Guess, gains: &[f64], method: Method) -> (f64, Vec<f64>) {
+    let mut g = g.clone();
+    let mut s = Sweep::new(p);
+    s.forward(
+        p,
+        &mut g.controls,
+        &g.switches,
+        &g.params,
+        gains,
+        method,
+        1_000_000,
+    )
+    .unwrap();
+    (s.cost, s.psi.clone())
+}
+
+#[test]
+fn shipped_case_validates_and_bad_fields_are_named() {
+    let text = std::fs::read_to_string(case()).unwrap();
+    let (s, sec) = parse_case(&text).unwrap();
+    assert_eq!(sec.orbit_altitude_nmi, 110.0);
+    assert!((sec.r_target_ft() - (20_925_646.3 + 110.0 * 1852.0 / 0.3048)).abs() < 1e-6);
+    assert!(s.mass_lb > 1.0e5);
+    // the defaults are the shipped values except where the file says otherwise
+    sec.clone().validate("x.toml").unwrap();
+    Leg3Section::default().validate("x.toml").unwrap();
+    let cases = [
+        (
+            text.replace("orbit_altitude_nmi = 110.0", "orbit_altitude_nmi = 5.0"),
+            vec!["leg3.orbit_altitude_nmi", "[50, 2000]"],
+        ),
+        (
+            text.replace("tol_radius_ft = 10.0", "tol_radius_ft = nan"),
+            vec!["leg3.tol_radius_ft", "NaN"],
+        ),
+        (
+            text.replace(
+                "guess_airbreathing_shutdown_s = 40.0",
+                "guess_airbreathing_shutdown_s = 1.0",
+            ),
+            vec!["leg3.guess_airbreathing_shutdown_s", "[5, 10000]"],
+        ),
+        (
+            text.replace("[leg3]\n", "[leg3]\nbogus_field = 1\n"),
+            vec!["bogus_field"],
+        ),
+    ];
+    for (t, needles) in cases {
+        let e = parse_case(&t).unwrap_err();
+        for n in needles {
+            assert!(e.contains(n), "`{n}` not in {e}");
+        }
+    }
+}
+
+/// Sample points along the guess (t = 1, 100, 250 s: dense air, the edge of
+/// the atmosphere, vacuum), each with its command.
+fn samples(st: &Leg3Setup) -> Vec<([f64; N], [f64; 3])> {
+    let p = &st.problem;
+    let mut g = st.guess.clone();
+    let gains = vec![1.0; p.n_inequalities()];
+    let sw = sweep_once(p, &mut g, &gains, st.options.method).unwrap();
+    let mut out = Vec::new();
+    for t in [1.0, 100.0, 250.0] {
+        let b = (0..sw.n_boundaries()).find(|b| sw.time(*b) >= t).unwrap();
+        let mut x = [0.0; N];
+        x.copy_from_slice(sw.state(b));
+        let mut u = [0.0; 3];
+        g.controls.eval(sw.time(b), &mut u);
+        // off the trim warm start and the lag equilibrium
+        u[1] += 0.01;
+        u[0] += 0.02;
+        out.push((x, u));
+    }
+    out
+}
+
+/// f_x, f_u of every phase against Richardson finite differences of f over
+/// (x, u); the cutoff, constraint and inequality gradients against central
+/// differences.
+#[test]
+fn jacobians_match_finite_differences() {
+    let (_, sec) = load_case();
+    let st = setup_with(&sec);
+    let p = &st.problem;
+    let mut worst: f64 = 0.0;
+    for (x, u) in samples(&st) {
+        let s7 = steps7(&State7::from_column_slice(&x[..7]));
+        let mut z = [0.0; N + 3];
+        z[..N].copy_from_slice(&x);
+        z[N..].copy_from_slice(&u);
+        // steps: x from the dynamics crate's checker steps, the lagged alpha
+        // and u_a states and the commands like alpha / u_a, u_R like u_R
+        let mut h = [0.0; N + 3];
+        h[..7].copy_from_slice(&s7[..7]);
+        h[7] = s7[9];
+        h[8] = s7[7];
+        h[9] = s7[7];
+        h[10] = s7[9];
+        h[11] = s7[8];
+        for phase in 0..3 {
+            let mut fx = vec![0.0; N * N];
+            let mut fu = vec![0.0; N * 3];
+            p.dynamics_jacobians(0.0, &x, &u, phase, &mut fx, &mut fu);
+            let mut ana = vec![0.0; N * (N + 3)];
+            for r in 0..N {
+                for c in 0..N {
+                    ana[r * (N + 3) + c] = fx[r * N + c];
+                }
+                for c in 0..3 {
+                    ana[r * (N + 3) + N + c] = fu[r * 3 + c];
+                }
+            }
+            let mut fd = vec![0.0; N * (N + 3)];
+            hsv_fdcheck::jacobian(
+                &mut |z: &[f64], f: &mut [f64]| p.dynamics(0.0, &z[..N], &z[N..], phase, f),
+                &z,
+                &h,
+                N,
+                &mut fd,
+            );
+            let (e, r, c) = hsv_fdcheck::column_scaled_error(&ana, &fd, N, N + 3, 1e-12);
+            eprintln!(
+                "h {:.0} ft, phase {phase}: f_x|f_u column-scaled error {e:.2e} at ({r}, {c})",
+                x[0] - 20_909_723.0
+            );
+            worst = worst.max(e);
+        }
+        // cutoff (Eq V.111) and Psi (Eq V.114), central differences. The cutoff
+        // at the path's position with 5000 ft/s more eastward velocity: on this
+        // polar path the inertial east speed b is near zero, and with it Omega_r
+        // and Omega_mu (~b), whose central differences then carry a truncation
+        // error ~ omega r cos(mu) h^2 / b that says nothing about the formula.
+        let mut xe = x;
+        xe[4] += 5000.0;
+        let mut ox = vec![0.0; N];
+        p.cutoff_gradient(0.0, &xe, &mut ox);
+        let fd = hsv_fdcheck::central_jacobian(|x, o| o[0] = p.cutoff(0.0, x), &xe, 1, 1e-4);
+        let (e, _, c) = hsv_fdcheck::column_scaled_error(&ox, &fd, 1, N, 1e-12);
+        eprintln!("cutoff gradient error {e:.2e} (column {c})");
+        worst = worst.max(e);
+        let mut px = vec![0.0; 2 * N];
+        let mut pt = vec![0.0; 2];
+        p.constraints_jacobian(0.0, &x, &mut px, &mut pt);
+        let fd = hsv_fdcheck::central_jacobian(|x, o| p.constraints(0.0, x, o), &x, 2, 1e-7);
+        let e = hsv_fdcheck::max_rel_error(&px, &fd, 1e-6);
+        eprintln!("constraint Jacobian error {e:.2e}");
+        worst = worst.max(e);
+        // inequalities: the Q row is Q's gradient (checked against central
+        // differences of Q itself: Q - Q_D would cancel against 1000 psf far up),
+        // the Phi_a row (phases 0-1) by central differences
+        let (_, qx) = p.q_and_grad(&x);
+        let fd = hsv_fdcheck::central_jacobian(|x, o| o[0] = p.q_and_grad(x).0, &x, 1, 1e-6);
+        let (e, _, c) = hsv_fdcheck::column_scaled_error(&qx, &fd, 1, N, 1e-300);
+        eprintln!("Q gradient error {e:.2e} (column {c})");
+        worst = worst.max(e);
+        for phase in 0..3 {
+            let mut cx = vec![0.0; 2 * N];
+            let mut cu = vec![0.0; 2 * 3];
+            p.inequality_jacobians(0.0, &x, &u, phase, &mut cx, &mut cu);
+            assert_eq!(&cx[N..], &qx[..]);
+            let fd = hsv_fdcheck::central_jacobian(
+                |x, o| {
+                    let mut c = [0.0; 2];
+                    p.inequalities(0.0, x, &u, phase, &mut c);
+                    o[0] = c[0];
+                },
+                &x,
+                1,
+                1e-6,
+            );
+            let (e, _, _) = hsv_fdcheck::column_scaled_error(&cx[..N], &fd, 1, N, 1e-12);
+            worst = worst.max(e);
+        }
+    }
+    // measured: f_x|f_u <= 1.4e-6 (the edge of the atmosphere, 300 kft: mass
+    // flow vs throttle), cutoff 2.8e-9, Psi 7.6e-10, Q gradient 3.6e-6 (dQ/dv3
+    // at v3 = -17 ft/s, central-difference noise)
+    assert!(worst < 1e-5, "worst error {worst:e}");
+}
+
+/// The backward sweep's node gradients of J and of both rows of Psi along a
+/// smooth direction in all three controls, and the switch-time gradients
+/// (Eq V.47: g and M), against central differences of forward sweeps (the
+/// cutoff moves with the perturbation).
+///
+/// The control gradients are the exact discrete (RK4) adjoint's. The
+/// switch-time terms are the continuous ones, `-(H+ - H-)`, which the
+/// discrete problem's derivative approaches as the step shrinks: measured
+/// relative errors of the ignition gradient 1.7e-3 / 6.4e-5 / 1.9e-5 at
+/// RK4 steps 1 / 0.5 / 0.25 s (the shutdown's below 5e-7 at every step).
+#[test]
+fn adjoint_gradients_match_finite_differences() {
+    let ctrl = gradient_errors(1.0);
+    assert!(ctrl[0] < 1e-5, "control gradients at 1 s steps: {ctrl:?}");
+    assert!(ctrl[1] < 3e-3, "switch gradients at 1 s steps: {ctrl:?}");
+    let fine = gradient_errors(0.25);
+    assert!(
+        fine[0] < 1e-5,
+        "control gradients at 0.25 s steps: {fine:?}"
+    );
+    assert!(fine[1] < 1e-4, "switch gradients at 0.25 s steps: {fine:?}");
+}
+
+/// Worst relative errors (controls, switch times) at RK4 step `h` [s].
+fn gradient_errors(h: f64) -> [f64; 2] {
+    let (_, mut sec) = load_case();
+    sec.max_step_s = h;
+    let st = setup_with(&sec);
+    let p = &st.problem;
+    let method = st.options.method;
+    let gains = vec![1.0; p.n_inequalities()];
+    let mut g = st.guess.clone();
+    let sw = sweep_once(p, &mut g, &gains, method).unwrap();
+    let nn = g.controls.n_nodes();
+    let m = 3;
+    let t_end = g.controls.node_time(nn - 1);
+    let du: Vec<f64> = (0..nn * m)
+        .map(|k| {
+            let t = g.controls.node_time(k / m) / t_end;
+            match k % m {
+                0 => 0.02 * (3.0 * t).cos(),
+                1 => 0.003 * (1.0 + (5.0 * t).sin()),
+                _ => 0.05 * (2.0 * t).cos(),
+            }
+        })
+        .collect();
+    let pred_j: f64 = sw.g_j.iter().zip(&du).map(|(a, b)| a * b).sum();
+    let pred_psi: Vec<f64> = (0..2)
+        .map(|c| {
+            (0..nn)
+                .map(|k| {
+                    (0..m)
+                        .map(|i| sw.g_psi[(k * 2 + c) * m + i] * du[k * m + i])
+                        .sum::<f64>()
+                })
+                .sum()
+        })
+        .collect();
+    let fd = hsv_fdcheck::central_jacobian(
+        |e, out| {
+            let mut gg = g.clone();
+            for (v, d) in gg.controls.values_mut().iter_mut().zip(&du) {
+                *v += e[0] * d;
+            }
+            let (j, psi) = forward(p, &gg, &gains, method);
+            out[0] = j;
+            out[1] = psi[0];
+            out[2] = psi[1];
+        },
+        &[0.0],
+        3,
+        1e-4,
+    );
+    let rel = |a: f64, b: f64| (a - b).abs() / b.abs().max(1e-9);
+    let errs = [
+        rel(pred_j, fd[0]),
+        rel(pred_psi[0], fd[1]),
+        rel(pred_psi[1], fd[2]),
+    ];
+    eprintln!(
+        "step {h} s, controls: dJ {pred_j:.6e} vs {:.6e}, dr {:.6e} vs {:.6e}, dv3 {:.6e} vs {:.6e}: rel {errs:?}",
+        fd[0], pred_psi[0], fd[1], pred_psi[1], fd[2]
+    );
+    let worst_u = errs.iter().copied().fold(0.0, f64::max);
+    let mut worst = 0.0f64;
+    // switch times: g_i = dJ/dt_si, M(c, i) = dPsi_c/dt_si
+    let npi = p.n_switches();
+    for i in 0..npi {
+        let fd = hsv_fdcheck::central_jacobian(
+            |e, out| {
+                let mut gg = g.clone();
+                gg.switches[i] += e[0];
+                let (j, psi) = forward(p, &gg, &gains, method);
+                out[0] = j;
+                out[1] = psi[0];
+                out[2] = psi[1];
+            },
+            &[0.0],
+            3,
+            1e-3,
+        );
+        let ana = [sw.g[i], sw.m_mat[i], sw.m_mat[npi + i]];
+        let e: Vec<f64> = (0..3).map(|k| rel(ana[k], fd[k])).collect();
+        eprintln!(
+            "step {h} s, switch {i}: dJ {:.6e} vs {:.6e}, dr {:.6e} vs {:.6e}, dv3 {:.6e} vs {:.6e}: rel {e:?}",
+            ana[0], fd[0], ana[1], fd[1], ana[2], fd[2]
+        );
+        worst = e.iter().copied().fold(worst, f64::max);
+    }
+    [worst_u, worst]
+}
+
+/// From the guidance-law guess the solver reaches the orbit's terminal
+/// conditions (the proof targets) within a few iterations: |r - r_targ| <
+/// 100 ft, |v3| < 1 ft/s, inertial speed at the circular speed.
+#[test]
+fn guess_then_solver_reach_the_orbit_conditions() {
+    let (_, mut sec) = load_case();
+    sec.continuation_factor = 1.0;
+    sec.max_iterations = 25;
+    let st = setup_with(&sec);
+    let p = &st.problem;
+    let (q0, _) = p.q_and_grad(&p.x0);
+    assert!((q0 - 1000.0).abs() < 1.0, "Q0 {q0}");
+    let (j0, psi0) = forward(p, &st.guess, &[1.0; 2], st.options.method);
+    eprintln!("guess: cost {j0:.1} lb, Psi {psi0:?}");
+    let sum = leg3::solve_setup(&st, &mut ()).unwrap();
+    report(&sum);
+    check_orbit(&sum);
+}
+
+fn report(sum: &leg3::Leg3Summary) {
+    eprintln!(
+        "leg 3: converged {} after {} iterations, {:.2} s, propellant {:.1} lb, tau {:.2} s, switches (ignition, shutdown) {:?} s, terminal {:?}, inertial {:.6} vs circular {:.6} ft/s, q max {:.2}, optimality {:.2e}, failure {:?}",
+        sum.converged,
+        sum.iterations,
+        sum.wall_s,
+        sum.propellant_lb,
+        sum.final_time_s,
+        sum.switch_times_s,
+        sum.terminal,
+        sum.inertial_speed_ft_s,
+        sum.circular_speed_ft_s,
+        sum.q_max_psf,
+        sum.optimality,
+        sum.failure
+    );
+    eprintln!("final state {:?}", sum.final_state);
+}
+
+fn check_orbit(sum: &leg3::Leg3Summary) {
+    let t = |n: &str| sum.terminal.iter().find(|(k, _)| k == n).unwrap().1;
+    assert!(sum.failure.is_none(), "{:?}", sum.failure);
+    assert!(
+        t("radius_minus_target_ft").abs() < 100.0,
+        "{:?}",
+        sum.terminal
+    );
+    assert!(t("v_down_ft_s").abs() < 1.0, "{:?}", sum.terminal);
+    let dv = (sum.inertial_speed_ft_s - sum.circular_speed_ft_s).abs();
+    assert!(
+        dv < 1e-3,
+        "inertial speed off the circular speed by {dv} ft/s"
+    );
+    let [ign, off] = sum.switch_times_s;
+    assert!(0.0 <= ign && ign <= off && off <= sum.final_time_s);
+    assert!(sum.propellant_lb > 30_000.0 && sum.propellant_lb < 80_000.0);
+    assert!(sum.q_max_psf < 1005.0);
+}
+
+/// The shipped case end to end (continuation stage, then the final stage).
+/// Slow: see docs/LEGS.md ("Leg 3") for the measured iterations and time.
+#[test]
+#[ignore]
+fn leg3_reaches_orbit() {
+    let (_, sec) = load_case();
+    let st = setup_with(&sec);
+    let (j0, _) = forward(&st.problem, &st.guess, &[1.0; 2], st.options.method);
+    let mut obs = |r: &hsv_tpbvp::IterationRecord| {
+        if r.iteration.is_multiple_of(50) {
+            eprintln!(
+                "it {} cost {:.2} tau {:.2} viol {:.3e} opt {:.3e} trust {:.2e}",
+                r.iteration, r.cost, r.final_time, r.violation, r.optimality, r.trust
+            )
+        }
+    };
+    let sum = leg3::solve_setup(&st, &mut obs).unwrap();
+    report(&sum);
+    check_orbit(&sum);
+    assert!(sum.cost_lb < j0, "no improvement on the guess ({j0} lb)");
+}
