@@ -97,3 +97,47 @@ fn text_summary_and_errors() {
         .unwrap();
     assert!(!out.status.success());
 }
+
+/// `hsv solve CFG` with a problem config (`problem = NAME`): the shipped
+/// shuttle configs name registered problems; the unconstrained one solves
+/// to Betts' 34.1412 deg within 0.05 deg; bad problem configs fail with one
+/// line naming the file and the field.
+#[test]
+fn problem_config_files() {
+    let cases = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/cases");
+    for f in ["shuttle-reentry.toml", "shuttle-reentry-heating.toml"] {
+        let text = std::fs::read_to_string(cases.join(f)).unwrap();
+        let name = text
+            .lines()
+            .find_map(|l| l.strip_prefix("problem = "))
+            .unwrap()
+            .trim_matches('"');
+        assert!(hsv_problems::by_name(name).is_some(), "{f}: {name}");
+    }
+    let o = hsv()
+        .args([
+            "solve",
+            cases.join("shuttle-reentry.toml").to_str().unwrap(),
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let theta = v["objective"]["theta_f_deg"].as_f64().unwrap();
+    assert!((theta - 34.1412).abs() < 0.05, "theta_f {theta}");
+    let dir = tempfile::tempdir().unwrap();
+    for (body, want) in [
+        ("problem = \"nope\"\n", "field `problem`"),
+        ("problem = \"zermelo\"\nbogus = 1\n", "bogus"),
+        ("problem = \n", ":1"),
+    ] {
+        let p = dir.path().join("bad.toml");
+        std::fs::write(&p, body).unwrap();
+        let o = hsv().args(["solve", p.to_str().unwrap()]).output().unwrap();
+        assert!(!o.status.success());
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains("bad.toml") && err.contains(want), "{err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    }
+}

@@ -51,13 +51,14 @@ pub struct SolveArgs {
         long,
         value_name = "NAME",
         conflicts_with = "leg",
-        required_unless_present = "leg"
+        required_unless_present_any = ["leg", "config"]
     )]
     pub problem: Option<String>,
     /// Ascent leg number (1: takeoff to Q = Q_D; 2: constant Q), with CONFIG.
     #[arg(long, value_name = "N", requires = "config")]
     pub leg: Option<u32>,
-    /// Leg configuration file (with --leg).
+    /// Leg configuration file (with --leg), or a problem configuration
+    /// (`problem = NAME`, e.g. data/cases/shuttle-reentry.toml) on its own.
     #[arg(value_name = "CONFIG")]
     pub config: Option<PathBuf>,
     /// Print one JSON object instead of a text summary.
@@ -378,12 +379,59 @@ fn interrupted_message(what: &str, iterations: usize, output: Option<&Path>) -> 
     ))
 }
 
+/// A problem config file (`hsv solve CFG`): names a benchmark problem of
+/// `hsv-problems` (e.g. `data/cases/shuttle-reentry.toml`).
+#[derive(Debug, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ProblemConfig {
+    /// The problem name (one of `hsv_problems::NAMES`).
+    problem: String,
+    /// Free text.
+    #[serde(default)]
+    #[allow(dead_code)]
+    description: Option<String>,
+}
+
+/// The problem named by a problem config file, with one-line errors naming
+/// the file (and line) and the allowed names.
+fn problem_of_config(path: &Path) -> Result<String, CliError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| CliError::Invalid(format!("{}: cannot read: {e}", path.display())))?;
+    let cfg: ProblemConfig = toml::from_str(&text).map_err(|e| {
+        let line = e
+            .span()
+            .map(|r| text[..r.start.min(text.len())].matches('\n').count() + 1);
+        CliError::Invalid(format!(
+            "{}{}: {} (a problem config holds `problem = NAME`; leg configs need --leg N)",
+            path.display(),
+            line.map_or(String::new(), |l| format!(":{l}")),
+            e.message().replace('\n', " ")
+        ))
+    })?;
+    if hsv_problems::by_name(&cfg.problem).is_none() {
+        return Err(CliError::Invalid(format!(
+            "{}: field `problem` = {:?} is not a known problem; expected one of {}",
+            path.display(),
+            cfg.problem,
+            hsv_problems::NAMES.join(", ")
+        )));
+    }
+    Ok(cfg.problem)
+}
+
 /// Run `hsv solve`.
 pub fn run(args: SolveArgs, out: &mut dyn Write) -> Result<(), CliError> {
     if let Some(leg) = args.leg {
         return run_leg(leg, &args, out);
     }
-    let name = args.problem.as_deref().unwrap_or_default();
+    let from_config = match (&args.problem, &args.config) {
+        (None, Some(path)) => Some(problem_of_config(path)?),
+        _ => None,
+    };
+    let name = from_config
+        .as_deref()
+        .or(args.problem.as_deref())
+        .unwrap_or_default();
     let mut observer = StopOnFlag::new(stop_flag(), |_: &IterationRecord| {});
     let run = solve_problem(name, args.output.as_deref(), &mut observer)?;
     let sol = &run.solution;
