@@ -459,17 +459,39 @@ pub fn solve_setup(setup: &LegSetup, observer: &mut dyn Observer) -> Result<LegS
     // L-BFGS reaches better leg-1 minima but its path is sensitive to
     // last-bit changes; when its step control collapses, the leg is solved
     // again from the guess by the seed's steepest descent (docs/LEGS.md)
+    // (the second attempt's iterations are numbered on from the first's, for
+    // the observer and in the returned record, which holds both attempts)
     let mut fallback = None;
     let first = match first {
         Err(SolveError::StepFailure {
-            iteration, cause, ..
-        }) if setup.options.quasi_newton > 0 => {
+            iteration,
+            cause,
+            best,
+            ..
+        }) if setup.options.quasi_newton > 0 && !best.interrupted => {
             fallback = Some(format!(
                 "quasi-Newton solve stopped at iteration {iteration} ({cause}); solved again by steepest descent"
             ));
+            let mut earlier = best.history;
+            let offset = earlier.last().map_or(0, |r| r.iteration + 1);
+            let wall = t0.elapsed().as_secs_f64();
             let mut o = setup.options.clone();
             o.quasi_newton = 0;
-            hsv_tpbvp::solve(p, setup.guess.clone(), &o, observer)
+            let mut shifted = Offset {
+                inner: observer,
+                offset,
+                wall,
+            };
+            hsv_tpbvp::solve(p, setup.guess.clone(), &o, &mut shifted).map(|mut s| {
+                s.iterations += offset;
+                for r in &mut s.history {
+                    r.iteration += offset;
+                    r.wall_s += wall;
+                }
+                earlier.append(&mut s.history);
+                s.history = earlier;
+                s
+            })
         }
         r => r,
     };
@@ -530,6 +552,27 @@ pub fn solve_setup(setup: &LegSetup, observer: &mut dyn Observer) -> Result<LegS
 impl LegProblem {
     fn constraint_names_owned(&self) -> Vec<String> {
         hsv_tpbvp::Problem::constraint_names(self)
+    }
+}
+
+/// Forwards to an observer with the iteration numbers and wall times
+/// shifted past the first attempt (the steepest-descent re-solve of
+/// [`solve_setup`]).
+struct Offset<'a> {
+    inner: &'a mut dyn Observer,
+    offset: usize,
+    wall: f64,
+}
+
+impl Observer for Offset<'_> {
+    fn on_iteration(&mut self, record: &IterationRecord) {
+        let mut r = record.clone();
+        r.iteration += self.offset;
+        r.wall_s += self.wall;
+        self.inner.on_iteration(&r);
+    }
+    fn stop_requested(&mut self) -> bool {
+        self.inner.stop_requested()
     }
 }
 
