@@ -974,19 +974,7 @@ pub fn named_state(p: &Leg3Problem, x: &[f64]) -> Vec<(&'static str, f64)> {
 
 /// Q statistics over a solution's grid: (max Q, share of time within 5 psf of Q_D).
 pub fn q_stats(p: &Leg3Problem, sol: &Solution) -> (f64, f64) {
-    let nb = sol.times.len();
-    let q: Vec<f64> = (0..nb)
-        .map(|b| p.q_and_grad(&sol.states[b * N..(b + 1) * N]).0)
-        .collect();
-    let qmax = q.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let inside = |v: f64| ((v - p.q_limit_psf).abs() <= 5.0) as u8 as f64;
-    let (mut within, mut total) = (0.0, 0.0);
-    for b in 1..nb {
-        let dt = sol.times[b] - sol.times[b - 1];
-        within += 0.5 * dt * (inside(q[b]) + inside(q[b - 1]));
-        total += dt;
-    }
-    (qmax, if total > 0.0 { within / total } else { 0.0 })
+    super::q_band_stats(sol, p.q_limit_psf, |x| p.q_and_grad(x).0)
 }
 
 fn run(

@@ -411,14 +411,21 @@ fn start_from_mcap(cfg: &LegConfig, path: &Path) -> Result<[f64; 9], LegError> {
 
 /// Q statistics over a solution's grid: (max Q, share of time within 5 psf of Q_D).
 pub fn q_stats(p: &LegProblem, sol: &Solution) -> (f64, f64) {
+    q_band_stats(sol, p.q_d_psf, |x| p.q_and_grad(x).0)
+}
+
+/// Over a solution's grid (states of width `sol.states.len() / sol.times.len()`):
+/// the largest Q and the share of the time with |Q - Q_D| <= 5 psf
+/// (trapezoidal in time), for any leg problem's Q function.
+pub fn q_band_stats(sol: &Solution, q_d_psf: f64, q_of: impl Fn(&[f64]) -> f64) -> (f64, f64) {
     let nb = sol.times.len();
+    let n = sol.states.len().checked_div(nb).unwrap_or(0);
     let q: Vec<f64> = (0..nb)
-        .map(|b| p.q_and_grad(&sol.states[b * 9..(b + 1) * 9]).0)
+        .map(|b| q_of(&sol.states[b * n..(b + 1) * n]))
         .collect();
     let qmax = q.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let inside = |v: f64| ((v - p.q_d_psf).abs() <= 5.0) as u8 as f64;
-    let mut within = 0.0;
-    let mut total = 0.0;
+    let inside = |v: f64| ((v - q_d_psf).abs() <= 5.0) as u8 as f64;
+    let (mut within, mut total) = (0.0, 0.0);
     for b in 1..nb {
         let dt = sol.times[b] - sol.times[b - 1];
         within += 0.5 * dt * (inside(q[b]) + inside(q[b - 1]));
