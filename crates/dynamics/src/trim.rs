@@ -9,7 +9,7 @@
 //! steps, iterated to 1e-3 of the tolerance so the result does not depend on the warm start);
 //! when Newton stalls or leaves the limits, the warm-started secant iteration of Eqs
 //! V.127-V.129 takes over (second point one degree towards zero). On leg 2 this cut the
-//! aerodynamic evaluations per trim from 4.74 (secant only) to about 3.1.
+//! aerodynamic evaluations per trim from 4.74 (secant only) to about 3.1 (`LegProblem::trim_stats`).
 //! Failure modes: a secant iterate leaving the deflection limits is clamped to the limit; if the
 //! secant does not converge, or the limits are reached, `g` is evaluated at both limits and
 //! either a bracketed Illinois (regula falsi) search finishes the solve, or, when `g` has the

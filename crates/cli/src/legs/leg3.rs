@@ -68,10 +68,6 @@ pub const N: usize = 9;
 pub const M: usize = 3;
 /// Number of switch times `(t_ign, t_off)`.
 pub const NS: usize = 2;
-/// Reference alpha of the smoothing cost [rad] (1 deg, as legs 1-2).
-const ALPHA_REF_RAD: f64 = std::f64::consts::PI / 180.0;
-/// Reference throttle control of the smoothing cost [-] (as legs 1-2).
-const UA_REF: f64 = 0.1;
 /// Scale of the equivalence-ratio penalty `c = (Phi_a - phi_max)/PHI_PEN_SCALE` (as legs 1-2).
 const PHI_PEN_SCALE: f64 = 0.01;
 
@@ -549,15 +545,7 @@ impl Leg3Problem {
     }
 
     fn smoothing(&self, x: &[f64], u: &[f64]) -> (f64, [f64; 2]) {
-        let da = (u[1] - x[7]) / ALPHA_REF_RAD;
-        let du = (u[0] - x[8]) / UA_REF;
-        (
-            self.k_s * (da * da + du * du),
-            [
-                2.0 * self.k_s * du / UA_REF,
-                2.0 * self.k_s * da / ALPHA_REF_RAD,
-            ],
-        )
+        super::problem::command_smoothing(self.k_s, x, u)
     }
 }
 
@@ -1080,46 +1068,15 @@ pub fn summarize(p: &Leg3Problem, sol: Solution, failure: Option<String>) -> Leg
     }
 }
 
-/// Derived channel names of leg 3, in the order [`ChannelSource::derived`] fills them.
-pub const DERIVED: [&str; 21] = [
-    "altitude_ft",
-    "mach",
-    "q_psf",
-    "qdot_psf_s",
-    "alpha_deg",
-    "equivalence_ratio",
-    "elevon_deg",
-    "flight_path_angle_deg",
-    "flight_path_angle_rate_deg_s",
-    "accel_relative_ft_s2",
-    "accel_inertial_ft_s2",
-    "mass_lb",
-    "mass_flow_lbm_s",
-    "lift_lbf",
-    "drag_lbf",
-    "thrust_lbf",
-    "isp_s",
-    "rocket_throttle",
-    "speed_ft_s",
-    "inertial_speed_ft_s",
-    "propellant_lb",
-];
+/// Derived channel names of leg 3, in the order [`ChannelSource::derived`]
+/// fills them: the first 21 of legs 1-2 ([`super::channels::DERIVED`],
+/// without their `alpha_command_deg`).
+pub const DERIVED: &[&str] = super::channels::DERIVED.split_at(21).0;
 
 impl ChannelSource for Leg3Problem {
     fn state_names(&self) -> Vec<String> {
-        [
-            "radius_ft",
-            "longitude_rad",
-            "latitude_rad",
-            "v_north_ft_s",
-            "v_east_ft_s",
-            "v_down_ft_s",
-            "mass_slug",
-            "alpha_rad",
-            "throttle_control",
-        ]
-        .map(String::from)
-        .to_vec()
+        // the same augmented state as legs 1-2
+        super::channels::STATES.map(String::from).to_vec()
     }
     fn control_names(&self) -> Vec<String> {
         [
@@ -1131,7 +1088,7 @@ impl ChannelSource for Leg3Problem {
         .to_vec()
     }
     fn derived_names(&self) -> Vec<String> {
-        DERIVED.map(String::from).to_vec()
+        DERIVED.iter().map(|s| s.to_string()).collect()
     }
     fn derived(
         &self,

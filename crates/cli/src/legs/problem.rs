@@ -61,6 +61,20 @@ pub const PHI_PEN_SCALE: f64 = 0.01;
 /// 0.1-0.2 deg of the aero data's lowest alpha).
 pub const ALPHA_PEN_SCALE_RAD: f64 = 0.1 * std::f64::consts::PI / 180.0;
 
+/// The command smoothing cost of the legs (1-3) and its gradient with
+/// respect to the commands `(u_a,c, alpha_c)`:
+/// `K_s (((alpha_c - alpha)/1 deg)^2 + ((u_a,c - u_a)/0.1)^2)` [lb/s], with
+/// the flown alpha and throttle control at `x[7]`, `x[8]` (the gradient with
+/// respect to those states is the negative of this one).
+pub fn command_smoothing(k_s: f64, x: &[f64], u: &[f64]) -> (f64, [f64; 2]) {
+    let da = (u[1] - x[7]) / ALPHA_REF_RAD;
+    let du = (u[0] - x[8]) / UA_REF;
+    (
+        k_s * (da * da + du * du),
+        [2.0 * k_s * du / UA_REF, 2.0 * k_s * da / ALPHA_REF_RAD],
+    )
+}
+
 /// Ascent leg 1 or 2 as a [`Problem`].
 #[derive(Debug)]
 pub struct LegProblem {
@@ -270,15 +284,7 @@ impl LegProblem {
     }
 
     fn smoothing(&self, x: &[f64], u: &[f64]) -> (f64, [f64; 2]) {
-        let da = (u[1] - x[7]) / ALPHA_REF_RAD;
-        let du = (u[0] - x[8]) / UA_REF;
-        (
-            self.k_s * (da * da + du * du),
-            [
-                2.0 * self.k_s * du / UA_REF,
-                2.0 * self.k_s * da / ALPHA_REF_RAD,
-            ],
-        )
+        command_smoothing(self.k_s, x, u)
     }
 }
 
