@@ -3,7 +3,14 @@
 //! range-checked before any work starts. Errors are one line naming the file,
 //! the field (and for syntax errors the line) and the allowed range.
 //!
-//! Shipped examples: `data/cases/leg1.toml` and `data/cases/leg2.toml`.
+//! Shipped examples: `data/cases/leg1.toml`, `data/cases/leg2.toml`,
+//! `data/cases/leg3.toml` (from a solved leg 2) and
+//! `data/cases/leg3-explicit.toml` (an explicit initial state).
+//!
+//! Leg 3 (`leg = 3`) takes its settings from `[leg3]`
+//! ([`crate::legs::leg3::Leg3Section`]) and `[vehicle]`, `[initial_state]` or
+//! `[start]`; `[target]` and `[guess]` are optional and unused there, and
+//! `[cost]`, `[controls]` and `[solver]` (legs 1-2 only) are rejected.
 //!
 //! ```
 //! let text = r#"
@@ -75,7 +82,7 @@ pub enum ConfigError {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LegConfig {
-    /// Leg number: 1 (takeoff to Q = Q_D) or 2 (constant Q).
+    /// Leg number: 1 (takeoff to Q = Q_D), 2 (constant Q) or 3 (to orbit).
     pub leg: u32,
     /// Free-text description.
     #[serde(default)]
@@ -87,10 +94,11 @@ pub struct LegConfig {
     /// leg 2: give it, or name `start.previous_leg_config`).
     #[serde(default)]
     pub initial_state: Option<InitialState>,
-    /// Where leg 2 starts (solve the previous leg on the way).
+    /// Where legs 2 and 3 start (solve the previous leg on the way, or read its MCAP history).
     #[serde(default)]
     pub start: Option<StartSection>,
-    /// Terminal targets (cutoff speed, Q_D).
+    /// Terminal targets (cutoff speed, Q_D); required for legs 1-2, unused by leg 3.
+    #[serde(default)]
     pub target: TargetSection,
     /// Costs and penalties.
     #[serde(default)]
@@ -98,11 +106,16 @@ pub struct LegConfig {
     /// Control model.
     #[serde(default)]
     pub controls: ControlsSection,
-    /// Initial-guess schedule.
+    /// Initial-guess schedule; required for legs 1-2, unused by leg 3.
+    #[serde(default)]
     pub guess: GuessSection,
-    /// Solver settings.
+    /// Solver settings (legs 1-2).
     #[serde(default)]
     pub solver: SolverSection,
+    /// Leg 3: orbit target, penalties, guess and solver settings (required
+    /// for `leg = 3`, rejected otherwise).
+    #[serde(default)]
+    pub leg3: Option<crate::legs::leg3::Leg3Section>,
     /// Directory of the file (for relative paths); not part of the TOML.
     #[serde(skip)]
     pub dir: PathBuf,
@@ -214,6 +227,17 @@ pub struct TargetSection {
 
 fn default_qd() -> f64 {
     1000.0
+}
+
+impl Default for TargetSection {
+    /// Placeholder of leg 3 configs (which do not use `[target]`): leg 2's
+    /// 20,000 ft/s at 1000 psf. Legs 1-2 must give the section.
+    fn default() -> Self {
+        Self {
+            v_target_ft_s: 20_000.0,
+            q_target_psf: default_qd(),
+        }
+    }
 }
 
 /// `[cost]`.
@@ -345,6 +369,21 @@ pub struct GuessSection {
 
 fn default_track_tc() -> f64 {
     20.0
+}
+
+impl Default for GuessSection {
+    /// Placeholder of leg 3 configs (which do not use `[guess]`): alpha
+    /// 2 deg and phi 1 held. Legs 1-2 must give the section.
+    fn default() -> Self {
+        Self {
+            against: "time".into(),
+            breakpoints: vec![0.0],
+            alpha_deg: vec![2.0],
+            phi: vec![1.0],
+            q_track_psf: None,
+            track_time_constant_s: default_track_tc(),
+        }
+    }
 }
 
 /// `[solver]`.
@@ -547,6 +586,30 @@ impl LegConfig {
             message: e.message().replace('\n', " ").trim().to_string(),
         })?;
         cfg.file = file.into();
+        // sections whose presence matters (serde fills the defaults)
+        let doc: toml::Table = toml::from_str(text).unwrap_or_default();
+        let ck = Check { file };
+        if cfg.leg == 3 {
+            for sec in ["cost", "controls", "solver"] {
+                if doc.contains_key(sec) {
+                    return Err(ck.invalid(
+                        sec,
+                        format!(
+                            "leg 3 takes its settings from [leg3]; remove [{sec}] (legs 1-2 only)"
+                        ),
+                    ));
+                }
+            }
+        } else {
+            for sec in ["target", "guess"] {
+                if !doc.contains_key(sec) {
+                    return Err(ck.invalid(
+                        sec,
+                        format!("missing section [{sec}] (required for legs 1 and 2)"),
+                    ));
+                }
+            }
+        }
         cfg.validate()?;
         Ok(cfg)
     }
@@ -554,7 +617,7 @@ impl LegConfig {
     /// Range and consistency checks (every field).
     pub fn validate(&self) -> Result<(), ConfigError> {
         let ck = Check { file: &self.file };
-        ck.count("leg", self.leg as usize, 1, 2)?;
+        ck.count("leg", self.leg as usize, 1, 3)?;
         ck.choice(
             "vehicle.atmosphere",
             &self.vehicle.atmosphere,
@@ -614,11 +677,35 @@ impl LegConfig {
                     "give exactly one of previous_leg_config and previous_leg_mcap".into(),
                 ));
             }
-            (2, None, None) => {
+            (2 | 3, None, None) => {
                 return Err(ck.invalid(
                     "initial_state",
-                    "leg 2 needs [initial_state] or [start] (previous_leg_config or previous_leg_mcap)"
+                    format!(
+                        "leg {} needs [initial_state] or [start] (previous_leg_config or previous_leg_mcap)",
+                        self.leg
+                    ),
+                ));
+            }
+            _ => {}
+        }
+        if let Some(s) = &self.vehicle.file
+            && s.trim().is_empty()
+        {
+            return Err(ck.invalid("vehicle.file", "empty path".into()));
+        }
+        match (self.leg, &self.leg3) {
+            (3, Some(l3)) => return l3.validate(self.file.as_str()),
+            (3, None) => {
+                return Err(ck.invalid(
+                    "leg3",
+                    "leg 3 needs a [leg3] section (orbit target, guess and solver settings; see data/cases/leg3.toml)"
                         .into(),
+                ));
+            }
+            (_, Some(_)) => {
+                return Err(ck.invalid(
+                    "leg3",
+                    format!("[leg3] is for leg = 3, not leg {}", self.leg),
                 ));
             }
             _ => {}

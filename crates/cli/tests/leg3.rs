@@ -18,7 +18,7 @@ use hsv_dynamics::vehicle::Vehicle;
 use hsv_tpbvp::{Guess, Method, Problem, Sweep, sweep_once};
 
 fn case() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/cases/leg3.toml")
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/cases/leg3-explicit.toml")
 }
 
 /// `[initial_state]` and `[leg3]` of a case text.
@@ -67,6 +67,9 @@ fn shipped_case_validates_and_bad_fields_are_named() {
     let text = std::fs::read_to_string(case()).unwrap();
     let (s, sec) = parse_case(&text).unwrap();
     assert_eq!(sec.orbit_altitude_nmi, 110.0);
+    // the alpha ceiling defaults to the aero tables' top, the guess's cap to it
+    assert_eq!(sec.alpha_max_deg, 12.0);
+    assert_eq!(sec.guess_alpha_max_deg, sec.alpha_max_deg);
     assert!((sec.r_target_ft() - (20_925_646.3 + 110.0 * 1852.0 / 0.3048)).abs() < 1e-6);
     assert!(s.mass_lb > 1.0e5);
     // the defaults are the shipped values except where the file says otherwise
@@ -87,6 +90,10 @@ fn shipped_case_validates_and_bad_fields_are_named() {
                 "guess_airbreathing_shutdown_s = 1.0",
             ),
             vec!["leg3.guess_airbreathing_shutdown_s", "[5, 10000]"],
+        ),
+        (
+            text.replace("\nalpha_max_deg = 12.0", "\nalpha_max_deg = -5.0"),
+            vec!["leg3.alpha_max_deg", "[0, 90]"],
         ),
         (
             text.replace("[leg3]\n", "[leg3]\nbogus_field = 1\n"),
@@ -202,23 +209,37 @@ fn jacobians_match_finite_differences() {
         let (e, _, c) = hsv_fdcheck::column_scaled_error(&qx, &fd, 1, N, 1e-300);
         eprintln!("Q gradient error {e:.2e} (column {c})");
         worst = worst.max(e);
-        for phase in 0..3 {
-            let mut cx = vec![0.0; 2 * N];
-            let mut cu = vec![0.0; 2 * 3];
-            p.inequality_jacobians(0.0, &x, &u, phase, &mut cx, &mut cu);
-            assert_eq!(&cx[N..], &qx[..]);
-            let fd = hsv_fdcheck::central_jacobian(
-                |x, o| {
-                    let mut c = [0.0; 2];
-                    p.inequalities(0.0, x, &u, phase, &mut c);
-                    o[0] = c[0];
-                },
-                &x,
-                1,
-                1e-6,
-            );
-            let (e, _, _) = hsv_fdcheck::column_scaled_error(&cx[..N], &fd, 1, N, 1e-12);
-            worst = worst.max(e);
+        // and the alpha-ceiling row at the sample and with the flown alpha
+        // 3 deg above the ceiling (the penalty's active side)
+        let mut xa = x;
+        xa[7] = p.alpha_max_rad + 3f64.to_radians();
+        for xs in [x, xa] {
+            for phase in 0..3 {
+                let mut cx = vec![0.0; 3 * N];
+                let mut cu = vec![0.0; 3 * 3];
+                p.inequality_jacobians(0.0, &xs, &u, phase, &mut cx, &mut cu);
+                assert_eq!(&cx[N..2 * N], &p.q_and_grad(&xs).1[..]);
+                let fd = hsv_fdcheck::central_jacobian(
+                    |x, o| {
+                        let mut c = [0.0; 3];
+                        p.inequalities(0.0, x, &u, phase, &mut c);
+                        o[0] = c[0];
+                        o[1] = c[2];
+                    },
+                    &xs,
+                    2,
+                    1e-6,
+                );
+                let mut ana = cx[..N].to_vec();
+                ana.extend_from_slice(&cx[2 * N..]);
+                let (e, r, c) = hsv_fdcheck::column_scaled_error(&ana, &fd, 2, N, 1e-12);
+                eprintln!("phase {phase}: Phi_a | alpha-ceiling rows error {e:.2e} at ({r}, {c})");
+                worst = worst.max(e);
+            }
+            let mut c = [0.0; 3];
+            p.inequalities(0.0, &xs, &u, 0, &mut c);
+            let above = xs[7] > p.alpha_max_rad;
+            assert_eq!(c[2] > 0.0, above, "alpha-ceiling sign at alpha {}", xs[7]);
         }
     }
     // measured: f_x|f_u <= 1.4e-6 (the edge of the atmosphere, 300 kft: mass
@@ -236,13 +257,16 @@ fn jacobians_match_finite_differences() {
 /// switch-time terms are the continuous ones, `-(H+ - H-)`, which the
 /// discrete problem's derivative approaches as the step shrinks: measured
 /// relative errors of the ignition gradient 1.7e-3 / 6.4e-5 / 1.9e-5 at
-/// RK4 steps 1 / 0.5 / 0.25 s (the shutdown's below 5e-7 at every step).
+/// RK4 steps 1 / 0.5 / 0.25 s before the alpha ceiling; with it (active in
+/// dense air on this guess, up to ~28 units, ~800 lb/s of penalty) 4.0e-3 /
+/// 9.1e-6 at 1 / 0.25 s, the shutdown's below 2e-6: the 1 s bound is the
+/// discretisation's, the 0.25 s one the formula's check.
 #[test]
 fn adjoint_gradients_match_finite_differences() {
     let ctrl = gradient_errors(1.0);
-    assert!(ctrl[0] < 1e-5, "control gradients at 1 s steps: {ctrl:?}");
-    assert!(ctrl[1] < 3e-3, "switch gradients at 1 s steps: {ctrl:?}");
     let fine = gradient_errors(0.25);
+    assert!(ctrl[0] < 1e-5, "control gradients at 1 s steps: {ctrl:?}");
+    assert!(ctrl[1] < 6e-3, "switch gradients at 1 s steps: {ctrl:?}");
     assert!(
         fine[0] < 1e-5,
         "control gradients at 0.25 s steps: {fine:?}"
@@ -254,6 +278,11 @@ fn adjoint_gradients_match_finite_differences() {
 fn gradient_errors(h: f64) -> [f64; 2] {
     let (_, mut sec) = load_case();
     sec.max_step_s = h;
+    // the guess commanding up to 40 deg (the shipped case caps it at the
+    // 12 deg ceiling): alpha crosses the ceiling in dense air, so the
+    // penalty's gradients are in the check (and the switch-time errors
+    // quoted above are this guess's)
+    sec.guess_alpha_max_deg = 40.0;
     let st = setup_with(&sec);
     let p = &st.problem;
     let method = st.options.method;
@@ -351,7 +380,7 @@ fn guess_then_solver_reach_the_orbit_conditions() {
     let p = &st.problem;
     let (q0, _) = p.q_and_grad(&p.x0);
     assert!((q0 - 1000.0).abs() < 1.0, "Q0 {q0}");
-    let (j0, psi0) = forward(p, &st.guess, &[1.0; 2], st.options.method);
+    let (j0, psi0) = forward(p, &st.guess, &[1.0; 3], st.options.method);
     eprintln!("guess: cost {j0:.1} lb, Psi {psi0:?}");
     let sum = leg3::solve_setup(&st, &mut ()).unwrap();
     report(&sum);
@@ -392,29 +421,165 @@ fn check_orbit(sum: &leg3::Leg3Summary) {
         "inertial speed off the circular speed by {dv} ft/s"
     );
     let [ign, off] = sum.switch_times_s;
-    assert!(0.0 <= ign && ign <= off && off <= sum.final_time_s);
+    // a shutdown past the cutoff (the air-breathing engine runs to the
+    // cutoff) is reported as the solver left it
+    assert!(0.0 <= ign && ign <= off && ign <= sum.final_time_s);
     assert!(sum.propellant_lb > 30_000.0 && sum.propellant_lb < 80_000.0);
     assert!(sum.q_max_psf < 1005.0);
 }
 
-/// The shipped case end to end (continuation stage, then the final stage).
-/// Slow: see docs/LEGS.md ("Leg 3") for the measured iterations and time.
+/// The shipped case end to end: leg 1 and leg 2 solved on the way
+/// (`data/cases/leg3.toml`, `[start] previous_leg_config = "leg2.toml"`),
+/// then the leg-3 stages. Slow: see docs/LEGS.md ("Leg 3") for the measured
+/// iterations, time and the optimality measure (not converged to it).
 #[test]
 #[ignore]
 fn leg3_reaches_orbit() {
-    let (_, sec) = load_case();
-    let st = setup_with(&sec);
-    let (j0, _) = forward(&st.problem, &st.guess, &[1.0; 2], st.options.method);
+    let cfg = hsv_cli::config::LegConfig::load(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/cases/leg3.toml"),
+    )
+    .unwrap();
     let mut obs = |r: &hsv_tpbvp::IterationRecord| {
-        if r.iteration.is_multiple_of(50) {
+        if r.iteration.is_multiple_of(100) {
             eprintln!(
                 "it {} cost {:.2} tau {:.2} viol {:.3e} opt {:.3e} trust {:.2e}",
                 r.iteration, r.cost, r.final_time, r.violation, r.optimality, r.trust
             )
         }
     };
-    let sum = leg3::solve_setup(&st, &mut obs).unwrap();
+    let (st, sum) = leg3::solve_config_with_setup(&cfg, &mut obs).unwrap();
+    let leg2 = sum.previous.as_ref().expect("leg 2 solved on the way");
+    assert!(leg2.converged && leg2.previous.is_some());
+    // leg 3 starts from leg 2's end state verbatim
+    assert_eq!(st.problem.x0, leg2.x_final);
+    let (j0, _) = forward(&st.problem, &st.guess, &[1.0; 3], st.options.method);
     report(&sum);
     check_orbit(&sum);
     assert!(sum.cost_lb < j0, "no improvement on the guess ({j0} lb)");
+}
+
+/// The pole check: the leg-2 end of the shipped legs (hsv solve --leg 2
+/// data/cases/leg2.toml --json, final_state) is past the apex of its great
+/// circle (inclination 88.5 deg) heading south; the explicit case (45 deg N,
+/// inertial heading due north) heads for the pole itself (90 deg) but its
+/// leg ends near 64 deg N, so its guess path stays clear.
+#[test]
+fn pole_clearance_of_the_starts() {
+    let (_, sec) = load_case();
+    let x2 = [
+        21_050_996.97,
+        439.227_f64.to_radians(),
+        83.660_558_f64.to_radians(),
+        -19_482.162,
+        4_521.622,
+        -17.234,
+        164_964.3 / 32.174,
+        1.17_f64.to_radians(),
+        1.051_f64.sqrt(),
+    ];
+    let p = leg3::Leg3Problem::new(Vehicle::winged_cone(), Atmosphere::default(), x2, &sec);
+    let (apex, poleward) = leg3::pole_clearance(&p, &x2);
+    eprintln!("leg-2 end: apex {apex:.3} deg, poleward {poleward}");
+    assert!(
+        (apex - 88.52).abs() < 0.02 && !poleward,
+        "{apex} {poleward}"
+    );
+    let st = setup_with(&sec);
+    let (apex, poleward) = leg3::pole_clearance(&st.problem, &st.problem.x0);
+    assert!(apex > 89.9 && poleward, "{apex} {poleward}");
+    // heading 1 deg further north from 88.5 deg: refused with one line
+    let mut x = x2;
+    x[2] = 88.5_f64.to_radians();
+    x[3] = 19_482.162;
+    let e = leg3::setup(Vehicle::winged_cone(), Atmosphere::default(), x, &sec).unwrap_err();
+    assert!(e.to_string().contains("pole"), "{e}");
+}
+
+/// Diagnostic (ignored): where the optimality measure sits after a solve.
+#[test]
+#[ignore]
+fn leg3_optimality_breakdown() {
+    let (_, mut sec) = load_case();
+    sec.max_iterations = std::env::var("LEG3_IT").map_or(300, |v| v.parse().unwrap());
+    let st = setup_with(&sec);
+    let mut costs = vec![];
+    let mut obs = |r: &hsv_tpbvp::IterationRecord| costs.push(r.cost);
+    let sum = leg3::solve_setup(&st, &mut obs).unwrap();
+    report(&sum);
+    // the cost's fall per iteration over the last 100 iterations (all stages)
+    let n = costs.len();
+    if n > 100 {
+        eprintln!(
+            "cost {:.2} -> {:.2} lb over the last 100 of {n} iterations: {:.4} lb/iteration",
+            costs[n - 101],
+            costs[n - 1],
+            (costs[n - 101] - costs[n - 1]) / 100.0
+        );
+    }
+    let p = &st.problem;
+    let sol = &sum.solution;
+    let mut g = Guess {
+        controls: sol.controls.clone(),
+        switches: sol.switches.clone(),
+        params: sol.params.clone(),
+    };
+    let gains = vec![1.0; p.n_inequalities()];
+    let sw = sweep_once(p, &mut g, &gains, st.options.method).unwrap();
+    let w = hsv_tpbvp::Weights::identity(&p.scales(), g.controls.n_nodes());
+    let inf = hsv_tpbvp::correction::influence(&sw, &w, 3, 2);
+    let nn = g.controls.n_nodes();
+    let mut per = [0.0; 3];
+    let mut by_time = vec![[0.0; 3]; 10];
+    for k in 0..nn {
+        let wk = sw.mass[k];
+        if wk <= 0.0 {
+            continue;
+        }
+        for i in 0..3 {
+            let pg = sw.g_j[k * 3 + i]
+                - (0..2)
+                    .map(|c| sw.g_psi[(k * 2 + c) * 3 + i] * (-inf.nu[c]))
+                    .sum::<f64>();
+            let v = pg * w.u[k * 9 + i * 3 + i] * pg / wk;
+            per[i] += v;
+            by_time[(k * 10 / nn).min(9)][i] += v;
+        }
+    }
+    let mut sws = vec![];
+    for i in 0..p.n_switches() {
+        let r = sw.g[i]
+            - (0..2)
+                .map(|c| sw.m_mat[c * p.n_switches() + i] * (-inf.nu[c]))
+                .sum::<f64>();
+        sws.push((r, r * w.v[i] * r));
+    }
+    eprintln!(
+        "Q {:.4e}: controls (u_a, alpha, u_R) {per:?}, switches (grad, part) {sws:?}",
+        inf.optimality
+    );
+    for (i, b) in by_time.iter().enumerate() {
+        eprintln!("decile {i}: {b:?}");
+    }
+    // the flown alpha against its ceiling and the rocket throttle, every 5 s
+    let mut next = 0.0;
+    for b in 0..sw.n_boundaries() {
+        let t = sw.time(b);
+        if t < next {
+            continue;
+        }
+        next += if t < 60.0 { 5.0 } else { 25.0 };
+        let x = sw.state(b);
+        let mut u = [0.0; 3];
+        g.controls.eval(t, &mut u);
+        let mut c = [0.0; 3];
+        p.inequalities(t, x, &u, 0, &mut c);
+        eprintln!(
+            "t {t:6.1} s: h {:7.0} ft, Q {:7.1} psf, alpha {:6.2} deg, ceiling c {:8.3}, Phi_R {:.3}",
+            x[0] - 20_909_723.0,
+            p.q_and_grad(x).0,
+            x[7].to_degrees(),
+            c[2],
+            1.0 / (1.0 + u[2] * u[2])
+        );
+    }
 }

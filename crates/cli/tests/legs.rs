@@ -249,8 +249,9 @@ fn check_leg1(sum: &legs::LegSummary) {
     assert!(sum.propellant_lb > 5_000.0 && sum.propellant_lb < 30_000.0);
 }
 
-/// Leg 1 from the shipped config: converges (860 iterations, about 4 s on
-/// the 2-core development machine) to the proof targets.
+/// Leg 1 from the shipped config: converges (steepest descent, 1241
+/// iterations, about 1.3 s of CPU on the 2-core development machine) to the
+/// proof targets.
 #[test]
 fn leg1_converges_to_the_targets() {
     let cfg = LegConfig::load(&cases().join("leg1.toml")).unwrap();
@@ -263,13 +264,13 @@ fn leg1_converges_to_the_targets() {
 }
 
 /// Leg 2 from the shipped config (leg 1 solved on the way, both with their
-/// shipped settings): converges (tol_optimality 1e-4; about 200 iterations
-/// with the Q-hold loop) to the proof targets; see docs/LEGS.md for the
-/// measured times.
+/// shipped settings): converges (tol_optimality 1e-4; 130 iterations with
+/// the Q-hold loop and 2.55 s RK4 steps) to the proof targets; see
+/// docs/LEGS.md for the measured times and the step's discretisation error.
 #[test]
 fn leg2_holds_q_to_20000_ft_s() {
     let cfg = LegConfig::load(&cases().join("leg2.toml")).unwrap();
-    let sum = legs::solve_config(cfg, &mut ()).unwrap();
+    let (setup, sum) = legs::solve_config_with_setup(cfg, &mut ()).unwrap();
     check_leg1(sum.previous.as_ref().unwrap());
     let t = |n: &str| sum.terminal.iter().find(|(k, _)| k == n).unwrap().1;
     eprintln!(
@@ -282,6 +283,24 @@ fn leg2_holds_q_to_20000_ft_s() {
     assert!(t("q_minus_q_target_psf").abs() < 1.0);
     assert!(t("qdot_psf_s").abs() < 0.5);
     assert!(sum.q_within_5psf_fraction >= 0.95);
+    // discretisation error of the shipped step (2.55 s): the converged
+    // controls replayed with 0.25 s steps (docs/LEGS.md, "Speed": measured
+    // 0.06 lb, 1.8e-4 psf, 5.7e-5 psf/s; bound 0.1 lb, 1e-3 psf, 1e-4 psf/s)
+    let p = &setup.problem;
+    let mut fine = Sweep::new(p);
+    let mut ctrl = sum.solution.controls.clone();
+    let gains = vec![1.0; p.n_inequalities()];
+    let reference = Method::Rk4Discrete { max_step: 0.25 };
+    fine.forward(p, &mut ctrl, &[], &[], &gains, reference, 10_000_000)
+        .unwrap();
+    let xf = fine.state(fine.n_boundaries() - 1);
+    let d_prop = sum.propellant_lb - p.propellant_lb(xf);
+    let d_q = t("q_minus_q_target_psf") - fine.psi[0];
+    let d_qdot = t("qdot_psf_s") - fine.psi[1];
+    eprintln!("leg 2 step error vs 0.25 s: {d_prop:.3e} lb, {d_q:.3e} psf, {d_qdot:.3e} psf/s");
+    assert!(d_prop.abs() < 0.1, "{d_prop}");
+    assert!(d_q.abs() < 1e-3, "{d_q}");
+    assert!(d_qdot.abs() < 1e-4, "{d_qdot}");
 }
 
 /// `hsv solve --leg 1 -o OUT.mcap --json`: one JSON object with the

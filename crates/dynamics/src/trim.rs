@@ -84,9 +84,12 @@ pub fn trim_elevon<V: VehicleModel + ?Sized>(
     let (lo, hi) = (lim.delta_e_min_rad, lim.delta_e_max_rad);
     let (s, c) = alpha.sin_cos();
     let mut evals = 0u32;
+    // the basic coefficients do not depend on delta_e: evaluated once per
+    // solve, only the elevon increments per iterate (same values)
+    let basic = vehicle.aero_basic(mach, alpha, log);
     let mut eval = |d: f64, log: &mut OutOfRangeLog| {
         evals += 1;
-        let a = vehicle.aero(mach, alpha, d, log);
+        let a = vehicle.aero_with_basic(basic.as_ref(), mach, alpha, d, log);
         (moment(&a, k, s, c), a)
     };
     let one_deg = 1.0f64.to_radians();

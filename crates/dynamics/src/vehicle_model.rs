@@ -22,6 +22,26 @@ pub trait VehicleModel {
     /// Aerodynamic coefficients (basic + combined elevons, about the MRC) and partials with
     /// respect to (Mach, alpha, delta_e).
     fn aero(&self, mach: f64, alpha: f64, delta_e: f64, log: &mut OutOfRangeLog) -> Aero;
+    /// The delta_e-independent part of [`VehicleModel::aero`] at (Mach, alpha), for repeated
+    /// evaluations at one (Mach, alpha) such as the trim iteration ([`crate::trim`]); `None`
+    /// (the default) when the vehicle does not split its aerodynamics, and then
+    /// [`VehicleModel::aero_with_basic`] evaluates [`VehicleModel::aero`].
+    fn aero_basic(&self, _mach: f64, _alpha: f64, _log: &mut OutOfRangeLog) -> Option<Aero> {
+        None
+    }
+    /// [`VehicleModel::aero`] at `delta_e` from `basic` = [`VehicleModel::aero_basic`] at the
+    /// same (Mach, alpha); must equal [`VehicleModel::aero`] (bit for bit for [`Vehicle`]).
+    fn aero_with_basic(
+        &self,
+        basic: Option<&Aero>,
+        mach: f64,
+        alpha: f64,
+        delta_e: f64,
+        log: &mut OutOfRangeLog,
+    ) -> Aero {
+        let _ = basic;
+        self.aero(mach, alpha, delta_e, log)
+    }
     /// Air-breathing CT [ft^2] and Isp [s] with partials with respect to (phi, Mach, q_psf).
     fn propulsion(&self, phi: f64, mach: f64, q_psf: f64, log: &mut OutOfRangeLog) -> Propulsion;
     /// Mass properties at mass `mass_lbm` [lbm] (derivatives per lbm).
@@ -51,6 +71,24 @@ impl VehicleModel for Vehicle {
         Vehicle::aero(self, mach, alpha, delta_e, log)
     }
     #[inline]
+    fn aero_basic(&self, mach: f64, alpha: f64, log: &mut OutOfRangeLog) -> Option<Aero> {
+        Some(Vehicle::aero_basic(self, mach, alpha, log))
+    }
+    #[inline]
+    fn aero_with_basic(
+        &self,
+        basic: Option<&Aero>,
+        mach: f64,
+        alpha: f64,
+        delta_e: f64,
+        log: &mut OutOfRangeLog,
+    ) -> Aero {
+        match basic {
+            Some(b) => Vehicle::aero_with_basic(self, b, mach, alpha, delta_e, log),
+            None => Vehicle::aero(self, mach, alpha, delta_e, log),
+        }
+    }
+    #[inline]
     fn propulsion(&self, phi: f64, mach: f64, q_psf: f64, log: &mut OutOfRangeLog) -> Propulsion {
         Vehicle::propulsion(self, phi, mach, q_psf, log)
     }
@@ -72,6 +110,19 @@ impl<T: VehicleModel + ?Sized> VehicleModel for &T {
     }
     fn aero(&self, mach: f64, alpha: f64, delta_e: f64, log: &mut OutOfRangeLog) -> Aero {
         (**self).aero(mach, alpha, delta_e, log)
+    }
+    fn aero_basic(&self, mach: f64, alpha: f64, log: &mut OutOfRangeLog) -> Option<Aero> {
+        (**self).aero_basic(mach, alpha, log)
+    }
+    fn aero_with_basic(
+        &self,
+        basic: Option<&Aero>,
+        mach: f64,
+        alpha: f64,
+        delta_e: f64,
+        log: &mut OutOfRangeLog,
+    ) -> Aero {
+        (**self).aero_with_basic(basic, mach, alpha, delta_e, log)
     }
     fn propulsion(&self, phi: f64, mach: f64, q_psf: f64, log: &mut OutOfRangeLog) -> Propulsion {
         (**self).propulsion(phi, mach, q_psf, log)

@@ -3,10 +3,11 @@
 //! docs/BENCHMARKS.md: `cargo run --release -p hsv-problems --example shuttle_heating`.
 
 use hsv_problems::Benchmark;
-use hsv_problems::shuttle_reentry::{CONTINUATION_ITERATIONS, ShuttleReentry};
+use hsv_problems::shuttle_reentry::ShuttleReentry;
 use hsv_problems::shuttle_shooting::{ShootingOptions, control_gap, refine};
 
 fn main() {
+    let t0 = std::time::Instant::now();
     let p0 = ShuttleReentry::betts().expect("embedded data");
     let s0 = hsv_tpbvp::solve(&p0, p0.default_guess(), &p0.default_options(), &mut ())
         .expect("unconstrained solve");
@@ -27,28 +28,34 @@ fn main() {
         };
         println!("  indirect: {:?}", refine(&p0, &s0, &opts));
     }
+    println!("unconstrained total {:.2} s", t0.elapsed().as_secs_f64());
+
     let p = ShuttleReentry::betts_heating_limited().expect("embedded data");
     let t0 = std::time::Instant::now();
-    let c = p
-        .heating_continuation(CONTINUATION_ITERATIONS)
-        .expect("continuation");
+    let pl = p.heating_pipeline().expect("heating pipeline");
+    let c = &pl.continuation;
     println!(
         "heating continuation: {} iterations {:.2} s, steps (limit, theta_f deg, iterations) {:?}",
         c.iterations, c.wall_s, c.steps
     );
-    let s = hsv_tpbvp::solve(&p, c.guess, &p.default_options(), &mut ()).expect("heating solve");
     println!(
-        "heating gradient: converged {} iterations {} theta_f {:.6} deg t_f {:.3} s qmax {:.4} psi {:?} wall {:.2} s; extremal-control gap {:?}",
+        "rounds at the limit (gradient iterations, theta_f deg, shooting converged, Newton iterations) {:?}; extremal {:?}; pipeline {:.2} s",
+        pl.rounds, pl.extremal, pl.wall_s
+    );
+    let s = hsv_tpbvp::solve(&p, pl.guess, &p.default_options(), &mut ()).expect("heating solve");
+    println!(
+        "heating gradient from the extremal guess: converged {} iterations {} theta_f {:.6} deg t_f {:.3} s qmax {:.4} psi {:?} optimality {:.2e} wall {:.2} s; extremal-control gap {:?}",
         s.converged,
         s.iterations,
         (-s.cost).to_degrees(),
         s.final_time,
         p.max_heat_rate(&s),
         s.constraints,
+        s.optimality,
         s.wall_s,
         control_gap(&p, &s)
     );
     let r = p.indirect(&s);
-    println!("  indirect: {r:?}");
+    println!("  indirect from the final gradient solution: {r:?}");
     println!("heating total {:.2} s", t0.elapsed().as_secs_f64());
 }

@@ -31,9 +31,12 @@
 //!   boundary by less than `w e^(-0.47/w)` = 1e-12. (With `C_L,lo` at Betts' alpha bound of
 //!   -90 deg instead, s is larger off the limit, `dC_L/ds = 2 s` distorts the steepest-descent
 //!   metric and the same budget ends 0.08 deg short: measured 30.5434 against 30.6191 deg.)
-//!   Continuation on the limit from the unconstrained optimum ([`HEAT_CONTINUATION`]) gives the
-//!   starting guess; the gradient iteration still stops at its iteration limit, within 0.01 deg
-//!   of Betts, and the indirect refinement (`crate::shuttle_shooting`) converges from it.
+//!   The default guess ([`ShuttleReentry::heating_pipeline`]): continuation on the limit from
+//!   the unconstrained optimum ([`HEAT_CONTINUATION`], L-BFGS), a short gradient run at the
+//!   limit, then the indirect multiple-shooting refinement (`crate::shuttle_shooting`), which
+//!   converges quadratically from there; the guess is the extremal's controls on a 10 s mesh,
+//!   from which the final gradient solve (L-BFGS, [`QUASI_NEWTON`]) meets the solver's
+//!   default tolerances in about 100 iterations.
 //!
 //! Units: the model's (ft, s, slug, rad); heating rate BTU/ft^2/s.
 
@@ -105,6 +108,22 @@ impl ShuttleReentry {
             h.limit = limit;
         }
         self
+    }
+
+    /// The same problem with another treatment of the limit (the cache of the indirect
+    /// refinement emptied).
+    pub fn with_treatment(&self, heating: HeatingTreatment) -> Self {
+        Self {
+            heating,
+            indirect_cache: Default::default(),
+            ..self.clone()
+        }
+    }
+
+    /// `C_L,lo`: the lower end of the smooth maximum `C_L,f` (the lift coefficient at
+    /// [`ShuttleReentry::alpha_floor_deg`]).
+    pub fn floor_lo(&self) -> f64 {
+        self.cl_lo()
     }
 
     /// `C_L,lo`: the lift coefficient at Betts' lowest angle of attack.
@@ -232,13 +251,17 @@ impl ShuttleReentry {
     }
 
     /// Continuation on the heating limit for [`HeatingTreatment::BoundaryArc`]: the
-    /// unconstrained problem from its default guess on the coarse mesh, then each limit of
-    /// [`HEAT_CONTINUATION`] above this problem's own from the previous solution
-    /// ([`ShuttleReentry::warm_start`]), `iterations` each; returns the warm start for this
-    /// problem's limit. A step-control failure keeps that step's best iterate.
+    /// unconstrained problem from its default guess on the coarse mesh, then each of `limits`
+    /// (descending; those at or below this problem's own are skipped) from the previous
+    /// solution ([`ShuttleReentry::warm_start`]), `iterations` each, with L-BFGS memory
+    /// `quasi_newton` ([`SolverOptions::quasi_newton`]; the unconstrained solve from the default
+    /// guess is plain steepest descent, which L-BFGS slows there); returns the warm start for
+    /// this problem's limit. A step-control failure keeps that step's best iterate.
     pub fn heating_continuation(
         &self,
+        limits: &[f64],
         iterations: usize,
+        quasi_newton: usize,
     ) -> Result<Continuation, hsv_tpbvp::SolveError> {
         let start = std::time::Instant::now();
         let run = |p: &ShuttleReentry, g: Guess, opts: &SolverOptions| match hsv_tpbvp::solve(
@@ -262,7 +285,7 @@ impl ShuttleReentry {
         let mut total = s0.iterations;
         let mut prev = (p0, s0);
         let own = self.heat_limit();
-        for &lim in HEAT_CONTINUATION.iter().filter(|l| **l > own) {
+        for &lim in limits.iter().filter(|l| **l > own) {
             let p = Self {
                 heating: HeatingTreatment::BoundaryArc,
                 ..self.clone()
@@ -272,6 +295,7 @@ impl ShuttleReentry {
             let mut o = p.default_options();
             o.refinements = 0;
             o.max_iterations = iterations;
+            o.quasi_newton = quasi_newton;
             let s = run(&p, g, &o)?;
             steps.push((lim, (-s.cost).to_degrees(), s.iterations));
             total += s.iterations;
@@ -281,6 +305,60 @@ impl ShuttleReentry {
             guess: self.warm_start(&prev.0, &prev.1, 0.05),
             steps,
             iterations: total,
+            wall_s: start.elapsed().as_secs_f64(),
+        })
+    }
+
+    /// The default guess of [`HeatingTreatment::BoundaryArc`]: the continuation on the limit
+    /// ([`HEAT_CONTINUATION`], [`CONTINUATION_ITERATIONS`] each, L-BFGS), then rounds of
+    /// [`ROUND_ITERATIONS`] gradient iterations at this problem's limit, each followed by the
+    /// indirect multiple-shooting refinement (`crate::shuttle_shooting::refine`), until one
+    /// converges ([`ROUNDS`] at most); the guess is the converged extremal's controls on a
+    /// [`GUESS_SPACING_S`] mesh. Shooting converges quadratically once close, so it replaces
+    /// the slow end of the gradient iteration; the final gradient solve from its controls
+    /// converges to the solver's own tolerances.
+    pub fn heating_pipeline(&self) -> Result<Pipeline, hsv_tpbvp::SolveError> {
+        let start = std::time::Instant::now();
+        let p = self.with_treatment(HeatingTreatment::BoundaryArc);
+        let continuation =
+            p.heating_continuation(&HEAT_CONTINUATION, CONTINUATION_ITERATIONS, QUASI_NEWTON)?;
+        let mut guess = continuation.guess.clone();
+        let mut rounds = Vec::new();
+        let mut extremal = None;
+        let mut o = p.default_options();
+        o.max_iterations = ROUND_ITERATIONS;
+        for _ in 0..ROUNDS {
+            let sol = match hsv_tpbvp::solve(&p, guess.clone(), &o, &mut ()) {
+                Ok(s) => s,
+                Err(hsv_tpbvp::SolveError::StepFailure { best, .. }) => *best,
+                Err(e) => return Err(e),
+            };
+            let r = crate::shuttle_shooting::refine(&p, &sol, &Default::default());
+            rounds.push((
+                sol.iterations,
+                (-sol.cost).to_degrees(),
+                r.converged,
+                r.iterations,
+            ));
+            guess = Guess {
+                controls: sol.controls.clone(),
+                switches: vec![],
+                params: vec![],
+            };
+            let done = r.converged;
+            extremal = Some(r);
+            if done {
+                break;
+            }
+        }
+        if let Some(r) = extremal.as_ref().filter(|r| r.converged) {
+            guess = crate::shuttle_shooting::guess_from(&p, r, GUESS_SPACING_S, 0.0);
+        }
+        Ok(Pipeline {
+            continuation,
+            rounds,
+            extremal,
+            guess,
             wall_s: start.elapsed().as_secs_f64(),
         })
     }
@@ -347,17 +425,53 @@ impl ShuttleReentry {
 }
 
 /// Heating limits [BTU/ft^2/s] of the continuation from the unconstrained optimum (whose
-/// largest heating rate is 167.3) towards the 70 BTU/ft^2/s limit: jumping further at once
-/// gives a warm start that does not integrate to the cutoff (measured: 167 -> 110 fails).
-pub const HEAT_CONTINUATION: [f64; 5] = [150.0, 120.0, 100.0, 85.0, 75.0];
+/// largest heating rate is 167.3) towards the 70 BTU/ft^2/s limit.
+pub const HEAT_CONTINUATION: [f64; 3] = [130.0, 100.0, 80.0];
 
-/// Iterations per continuation step (the steps stop at this limit, not at the tolerances).
-pub const CONTINUATION_ITERATIONS: usize = 300;
+/// Iterations per continuation step (the steps stop at this limit, not at the tolerances:
+/// each only has to bring the next one's warm start close).
+pub const CONTINUATION_ITERATIONS: usize = 150;
 
-/// Iterations of the final solve at the problem's own limit ([`Benchmark::default_options`]):
-/// it stops at this limit too (measured: the optimality measure falls by about 10x per 1,000
-/// iterations there); the shooting refinement (`crate::shuttle_shooting`) converges from it.
+/// L-BFGS memory of the solves on the heating limit ([`SolverOptions::quasi_newton`]).
+/// L-BFGS is what makes the boundary-arc solves converge (measured: from the extremal guess,
+/// 106 iterations to the tolerances with memory 5; with steepest descent alone, not converged
+/// after 3,000, the violation held near 1e-9 by the step control).
+pub const QUASI_NEWTON: usize = 5;
+
+/// Gradient iterations at the problem's own limit per round before the shooting refinement
+/// is tried ([`ShuttleReentry::heating_pipeline`]).
+pub const ROUND_ITERATIONS: usize = 100;
+
+/// Rounds of (gradient iterations, shooting) before the pipeline gives up on shooting.
+pub const ROUNDS: usize = 4;
+
+/// Control-node spacing (s) of the guess sampled from the converged extremal: fine enough
+/// that the gradient method's discrete optimum is close to the extremal (its latitude is
+/// 30.625436 deg against the extremal's 30.625474; on the 50 s mesh of the continuation,
+/// 30.619084).
+pub const GUESS_SPACING_S: f64 = 10.0;
+
+/// Iterations of the final solve at the problem's own limit ([`Benchmark::default_options`]);
+/// it converges long before (about 110 iterations from the extremal guess).
 pub const FINAL_ITERATIONS: usize = 3000;
+
+/// The default-guess pipeline of the boundary-arc treatment
+/// ([`ShuttleReentry::heating_pipeline`]).
+#[derive(Debug, Clone)]
+pub struct Pipeline {
+    /// The continuation on the limit.
+    pub continuation: Continuation,
+    /// `(gradient iterations, theta_f [deg], shooting converged, Newton iterations)` of each
+    /// round at the problem's own limit.
+    pub rounds: Vec<(usize, f64, bool, usize)>,
+    /// The last shooting (converged unless every round failed).
+    pub extremal: Option<crate::shuttle_shooting::ShootingResult>,
+    /// The guess for the final gradient solve: the extremal's controls every
+    /// [`GUESS_SPACING_S`], or the last gradient iterate if no shooting converged.
+    pub guess: Guess,
+    /// Wall time, s.
+    pub wall_s: f64,
+}
 
 /// A continuation on the heating limit (boundary-arc treatment).
 #[derive(Debug, Clone)]
@@ -550,7 +664,7 @@ impl Benchmark for ShuttleReentry {
     fn default_guess(&self) -> Guess {
         match self.heating {
             HeatingTreatment::BoundaryArc => self
-                .heating_continuation(CONTINUATION_ITERATIONS)
+                .heating_pipeline()
                 .map(|c| c.guess)
                 .unwrap_or_else(|_| self.simple_boundary_guess()),
             _ => {
@@ -569,7 +683,7 @@ impl Benchmark for ShuttleReentry {
     fn guess_description(&self) -> &'static str {
         match self.heating {
             HeatingTreatment::BoundaryArc => {
-                "continuation on the heating limit: the unconstrained problem from alpha = 20 deg, bank = -1.2 rad (40 intervals over 2000 s), then limits 150, 120, 100, 85, 75 BTU/ft^2/s, 300 iterations each, each warm-started from the previous solution (coarse 50 s mesh)"
+                "continuation on the heating limit: the unconstrained problem from alpha = 20 deg, bank = -1.2 rad (40 intervals over 2000 s), then limits 130, 100, 80 BTU/ft^2/s, 150 L-BFGS iterations each, each warm-started from the previous solution (50 s mesh); then rounds of 100 iterations at the limit, each followed by indirect multiple shooting, until it converges; the guess is the converged extremal's controls every 10 s"
             }
             _ => {
                 "alpha = 20 deg, bank = -1.2 rad throughout; 40 intervals over 2000 s, refined twice"
@@ -581,6 +695,7 @@ impl Benchmark for ShuttleReentry {
             HeatingTreatment::BoundaryArc => SolverOptions {
                 method: Method::Rk4 { max_step: 5.0 },
                 max_iterations: FINAL_ITERATIONS,
+                quasi_newton: QUASI_NEWTON,
                 ..SolverOptions::default()
             },
             _ => SolverOptions {
@@ -633,24 +748,30 @@ mod tests {
     }
 
     /// The heating-limited case, boundary-arc treatment, as `hsv solve --problem
-    /// shuttle-reentry-heating` runs it: continuation on the limit (default guess), the final
-    /// gradient solve (3000 iterations, stops at the iteration limit), then the indirect
-    /// multiple-shooting refinement. Slow: 44-74 s of wall time on the shared 2-core machine
-    /// (measured 05:40-06:05 UTC at load averages 9-13; about 15 s of CPU); run with `--ignored`.
+    /// shuttle-reentry-heating` runs it: the default guess (continuation on the limit, rounds
+    /// of gradient iterations and indirect multiple shooting until the shooting converges, the
+    /// extremal's controls on a 10 s mesh), the final gradient solve to the solver's own
+    /// tolerances, then the indirect refinement of that solution. About 8 s of wall time on
+    /// the shared 2-core machine (measured at load average 10).
     #[test]
-    #[ignore = "44-74 s (continuation + 3000 iterations + shooting); run with --ignored"]
     fn shuttle_heating_limited_boundary_arc_matches_betts() {
         let p = ShuttleReentry::betts_heating_limited().unwrap();
         let t0 = std::time::Instant::now();
-        let guess = p.default_guess();
+        let pl = p.heating_pipeline().unwrap();
         let t_guess = t0.elapsed().as_secs_f64();
-        let s = hsv_tpbvp::solve(&p, guess, &p.default_options(), &mut ()).unwrap();
+        println!(
+            "continuation {:?}; rounds {:?}; pipeline {t_guess:.1} s",
+            pl.continuation.steps, pl.rounds
+        );
+        let ex = pl.extremal.as_ref().unwrap();
+        assert!(ex.converged, "{ex:?}");
+        let s = hsv_tpbvp::solve(&p, pl.guess, &p.default_options(), &mut ()).unwrap();
         let th = (-s.cost).to_degrees();
         let qmax = p.max_heat_rate(&s);
         let r = p.indirect(&s);
         println!(
-            "continuation {t_guess:.1} s; gradient: converged {} iterations {} theta_f {th:.6} deg t_f {:.3} s qmax {qmax:.4} psi {:?} wall {:.1} s",
-            s.converged, s.iterations, s.final_time, s.constraints, s.wall_s
+            "gradient: converged {} iterations {} theta_f {th:.6} deg t_f {:.3} s qmax {qmax:.4} psi {:?} optimality {:.2e} wall {:.1} s",
+            s.converged, s.iterations, s.final_time, s.constraints, s.optimality, s.wall_s
         );
         println!("indirect: {r:?}");
         let amin = (0..s.times.len())
@@ -665,12 +786,16 @@ mod tests {
             "total {:.1} s; smallest alpha {amin:.3} deg",
             t0.elapsed().as_secs_f64()
         );
-        // the gradient solution: within 0.05 deg, the limit held exactly by construction
+        // the gradient solution: converged to the solver's default tolerances, within
+        // 0.05 deg, the limit held exactly by construction
+        assert!(s.converged);
         assert!((th - 30.6255).abs() < 0.05, "{th}");
+        assert!((s.final_time - 2198.67).abs() < 1.0, "{}", s.final_time);
         assert!(qmax <= 70.0 * (1.0 + 1e-9) && qmax > 69.9, "{qmax}");
+        assert!(amin > 0.0, "{amin}");
         // the refinement converges, agrees, and meets Betts' latitude and final time
         assert!(r.converged, "{r:?}");
-        assert!((r.theta_f_deg - th).abs() < 0.05);
+        assert!((r.theta_f_deg - th).abs() < 1e-3);
         assert!((r.theta_f_deg - 30.6255).abs() < 0.005, "{}", r.theta_f_deg);
         assert!((r.t_f_s - 2198.67).abs() < 0.5, "{}", r.t_f_s);
         assert!(r.heat_rate_max <= 70.0 * (1.0 + 1e-9) && r.heat_rate_max > 69.99);

@@ -25,8 +25,12 @@
 //! segment) and backtracking on the scaled residual norm. Single shooting converges for the
 //! unconstrained case; the heating-limited one needs the segments (its boundary arc makes the
 //! 2,200 s single shot too sensitive).
+//!
+//! The converged extremal is kept ([`ShootingResult::trajectory`]); [`guess_from`] samples its
+//! controls onto a gradient-method mesh, which is how `ShuttleReentry::heating_pipeline` hands
+//! the extremal back to the gradient solve.
 
-use hsv_dynamics::dickmanns::{Extremize, NX, State, extremal, iu};
+use hsv_dynamics::dickmanns::{Control, Extremize, NX, State, extremal, iu};
 use hsv_tpbvp::{Problem, Solution};
 
 use crate::shuttle_reentry::{HeatingTreatment, ShuttleReentry};
@@ -82,36 +86,54 @@ pub struct ShootingResult {
     pub heat_rate_max: f64,
     /// Wall time [s].
     pub wall_s: f64,
+    /// The extremal at the last unknowns.
+    pub trajectory: Trajectory,
 }
 
-/// The extremal control `(C_L, mu)` at `(x, lambda)` and the solver control `(u_0, mu)`.
-fn control(p: &ShuttleReentry, x: &State, lam: &State) -> [f64; 2] {
+/// The extremal `(C_L, mu)` at `(x, lambda)` (clamped to the heating floor `C_L,f(x)` for
+/// [`HeatingTreatment::BoundaryArc`]) and `dC_L,f/dx` (zero without the limit).
+fn extremal_lift(p: &ShuttleReentry, x: &State, lam: &State) -> (f64, f64, State) {
     let e = extremal(&p.shuttle.model, x, lam, Extremize::Minimize);
-    let mut cl = e.u[iu::CL];
-    let mu = e.u[iu::MU];
+    let (cl, mu) = (e.u[iu::CL], e.u[iu::MU]);
     match p.heating {
         HeatingTreatment::BoundaryArc => {
-            let (cf, _) = p.floor_cl(x);
-            cl = cl.max(cf);
-            [(cl - cf).max(0.0).sqrt(), mu]
+            // C_L,f <= max(C_L,b, C_L,lo) + w ln 2 and Qdot decreases with C_L: when the
+            // extremal clears that bound by Qdot(x, C_L - w ln 2) <= limit the clamp is
+            // inactive (one heating evaluation instead of the boundary root); dC_L,f/dx then
+            // multiplies H_CL = 0 of the unclamped extremal and is left out.
+            let c = cl - p.smoothing * std::f64::consts::LN_2;
+            if c >= p.floor_lo() && p.shuttle.heating.value(&p.shuttle.model, x, c) <= 0.0 {
+                return (cl, mu, State::zeros());
+            }
+            let (cf, gf) = p.floor_cl(x);
+            (cl.max(cf), mu, gf)
         }
-        _ => [cl, mu],
+        _ => (cl, mu, State::zeros()),
     }
 }
 
-/// `(x, lambda)` derivative with the extremal control.
+/// The extremal control `(C_L, mu)` at `(x, lambda)` as the solver control `(u_0, mu)`.
+fn control(p: &ShuttleReentry, x: &State, lam: &State) -> [f64; 2] {
+    let (cl, mu, _) = extremal_lift(p, x, lam);
+    [p.control_of_lift(x, cl, 0.0), mu]
+}
+
+/// `(x, lambda)` derivative with the extremal control: one extremal, at most one
+/// heating-boundary root, one `eval` (f_x, f_u) and one `rhs` per call, no allocation. The adjoint rate is
+/// `-f_x^T lambda` of the problem, whose f_x holds the chain term `f_CL dC_L,f/dx`
+/// (`ShuttleReentry::dynamics_jacobians`): `-(e.fx^T lambda + dC_L,f/dx H_CL)`.
 fn rhs(p: &ShuttleReentry, y: &[f64; 2 * NX]) -> [f64; 2 * NX] {
     let x = State::from_column_slice(&y[..NX]);
     let lam = State::from_column_slice(&y[NX..]);
-    let u = control(p, &x, &lam);
+    let (cl, mu, gf) = extremal_lift(p, &x, &lam);
+    let c = Control::from([cl, mu, 0.0, 0.0, 0.0]);
+    let e = p.shuttle.model.eval(&x, &c);
+    let h_cl = e.fu.column(iu::CL).dot(&lam);
+    let ldot = -(e.fx.tr_mul(&lam) + gf * h_cl);
     let mut out = [0.0; 2 * NX];
-    let mut fx = [0.0; NX * NX];
-    let mut fu = [0.0; NX * 2];
-    p.dynamics(0.0, &y[..NX], &u, 0, &mut out[..NX]);
-    p.dynamics_jacobians(0.0, &y[..NX], &u, 0, &mut fx, &mut fu);
-    for j in 0..NX {
-        out[NX + j] = -(0..NX).map(|i| fx[i * NX + j] * lam[i]).sum::<f64>();
-    }
+    // f from the problem's own state equations, as the gradient method integrates them
+    out[..NX].copy_from_slice(p.shuttle.model.rhs(&x, &c).as_slice());
+    out[NX..].copy_from_slice(ldot.as_slice());
     out
 }
 
@@ -134,31 +156,29 @@ fn rk4(p: &ShuttleReentry, y: &[f64; 2 * NX], h: f64) -> [f64; 2 * NX] {
     o
 }
 
-/// Integrate `(x, lambda)` from `y` for `n` RK4 steps of `h`, or (`n = None`) to the cutoff
-/// (the last step shortened by secant iteration on its length). Returns the end, the elapsed
-/// time and the largest heating rate; `None` if not finite or the cutoff is not reached by
-/// `t_max`.
+/// Integrate `(x, lambda)` from `y0` at `t0` for `n` RK4 steps of `h`, or (`n = None`) to the
+/// cutoff (the last step shortened by secant iteration on its length). Returns the end and its
+/// time; `None` if not finite or the cutoff is not reached by `t_max`. With `rec`, every
+/// step's `(t, y)` is appended (the start included).
 fn segment(
     p: &ShuttleReentry,
     y0: &[f64; 2 * NX],
     t0: f64,
     h: f64,
     n: Option<usize>,
-) -> Option<([f64; 2 * NX], f64, f64)> {
-    let heat = |y: &[f64; 2 * NX]| {
-        let x = State::from_column_slice(&y[..NX]);
-        let u = control(p, &x, &State::from_column_slice(&y[NX..]));
-        p.heat_rate(&y[..NX], &u)
-    };
+    mut rec: Option<&mut Vec<(f64, [f64; 2 * NX])>>,
+) -> Option<([f64; 2 * NX], f64)> {
     let mut y = *y0;
     let mut t = t0;
-    let mut qmax = heat(&y);
     let mut k = 0usize;
     loop {
+        if let Some(r) = rec.as_deref_mut() {
+            r.push((t, y));
+        }
         if let Some(n) = n
             && k >= n
         {
-            return Some((y, t, qmax));
+            return Some((y, t));
         }
         if t > p.max_time() {
             return None;
@@ -181,12 +201,50 @@ fn segment(
                     break;
                 }
             }
-            return Some((yb, t + b, qmax.max(heat(&yb))));
+            if let Some(r) = rec.as_deref_mut() {
+                r.push((t + b, yb));
+            }
+            return Some((yb, t + b));
         }
         y = yn;
         t += h;
         k += 1;
-        qmax = qmax.max(heat(&y));
+    }
+}
+
+/// An extremal `(x, lambda)` history: `(t, y)` at every RK4 step of the shooting, segment
+/// after segment (a node time appears twice, as a segment's end and the next one's start).
+#[derive(Clone, PartialEq, Default)]
+pub struct Trajectory(pub Vec<(f64, [f64; 2 * NX])>);
+
+impl std::fmt::Debug for Trajectory {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Trajectory({} points)", self.0.len())
+    }
+}
+
+impl Trajectory {
+    /// `(x, lambda)` at time `t` by linear interpolation (held beyond the ends).
+    pub fn at(&self, t: f64) -> [f64; 2 * NX] {
+        let v = &self.0;
+        match v.len() {
+            0 => [f64::NAN; 2 * NX],
+            1 => v[0].1,
+            n => {
+                let b = v.partition_point(|(s, _)| *s <= t).clamp(1, n - 1);
+                let ((t0, y0), (t1, y1)) = (v[b - 1], v[b]);
+                let a = if t1 > t0 {
+                    ((t - t0) / (t1 - t0)).clamp(0.0, 1.0)
+                } else {
+                    1.0
+                };
+                std::array::from_fn(|i| y0[i] * (1.0 - a) + y1[i] * a)
+            }
+        }
+    }
+    /// The last point `(t_f, y_f)`.
+    pub fn last(&self) -> Option<(f64, [f64; 2 * NX])> {
+        self.0.last().copied()
     }
 }
 
@@ -225,7 +283,12 @@ impl Layout<'_> {
         }
         y
     }
-    fn end(&self, z: &[f64], k: usize) -> Option<([f64; 2 * NX], f64, f64)> {
+    fn end(
+        &self,
+        z: &[f64],
+        k: usize,
+        rec: Option<&mut Vec<(f64, [f64; 2 * NX])>>,
+    ) -> Option<([f64; 2 * NX], f64)> {
         let last = k + 1 == self.nodes.len();
         segment(
             self.p,
@@ -233,10 +296,11 @@ impl Layout<'_> {
             self.nodes[k],
             self.h,
             if last { None } else { Some(self.steps) },
+            rec,
         )
     }
     /// Scaled residuals from the unknowns and the segment ends.
-    fn residual(&self, z: &[f64], ends: &[([f64; 2 * NX], f64, f64)]) -> Vec<f64> {
+    fn residual(&self, z: &[f64], ends: &[([f64; 2 * NX], f64)]) -> Vec<f64> {
         let p = self.p;
         let kk = self.nodes.len();
         let mut r = Vec::with_capacity(self.n_unknowns());
@@ -246,7 +310,7 @@ impl Layout<'_> {
                 r.push((ends[k].0[c] - next[c]) / self.cont_scale[i]);
             }
         }
-        let (y, tf, _) = &ends[kk - 1];
+        let (y, tf) = &ends[kk - 1];
         let (tf, x, lam) = (*tf, &y[..NX], &y[NX..]);
         let nz = z.len();
         let (nu, eta) = ([z[nz - 3], z[nz - 2]], z[nz - 1]);
@@ -369,13 +433,86 @@ fn terminal_multipliers(p: &ShuttleReentry, sol: &Solution) -> [f64; 3] {
     [nu[0], nu[1], if den > 0.0 { num / den } else { 0.0 }]
 }
 
+/// Where a shooting starts: the final time, `(x, lambda)` as a function of time (the node
+/// values), the final point, the final control and the multipliers `(nu_h, nu_gamma, eta)`.
+struct Start<'a> {
+    tf: f64,
+    y_at: &'a dyn Fn(f64) -> [f64; 2 * NX],
+    y_f: [f64; 2 * NX],
+    u_f: [f64; 2],
+    multipliers: [f64; 3],
+}
+
 /// Refine a gradient solution of `p` by (multiple) shooting on the extremal controls (module
 /// docs), started from the solution's states and costates at the nodes.
 pub fn refine(p: &ShuttleReentry, sol: &Solution, opts: &ShootingOptions) -> ShootingResult {
-    let start = std::time::Instant::now();
+    let nb = sol.times.len() - 1;
+    let tf = sol.final_time;
+    let y_at = |t: f64| interpolate(sol, t);
+    let start = Start {
+        tf,
+        y_at: &y_at,
+        y_f: interpolate(sol, sol.times[nb]),
+        u_f: [sol.control_values[nb * 2], sol.control_values[nb * 2 + 1]],
+        multipliers: terminal_multipliers(p, sol),
+    };
+    shoot(p, &start, opts)
+}
+
+/// A gradient-method guess from an extremal: the extremal controls (clamped to the heating
+/// floor) at the node times `0, spacing, ...` up to the extremal's final time (s at least
+/// `s_min` on boundary arcs).
+pub fn guess_from(
+    p: &ShuttleReentry,
+    r: &ShootingResult,
+    spacing: f64,
+    s_min: f64,
+) -> hsv_tpbvp::Guess {
+    let tf = r.t_f_s;
+    let n = ((tf / spacing).ceil() as usize).max(1);
+    let controls = hsv_tpbvp::ControlHistory::uniform(2, n as f64 * spacing, n, |t, u| {
+        let y = r.trajectory.at(t);
+        let x = State::from_column_slice(&y[..NX]);
+        let (cl, mu, _) = extremal_lift(p, &x, &State::from_column_slice(&y[NX..]));
+        u[0] = p.control_of_lift(&x, cl, s_min);
+        u[1] = mu;
+    });
+    hsv_tpbvp::Guess {
+        controls,
+        switches: vec![],
+        params: vec![],
+    }
+}
+
+impl ShootingResult {
+    fn failed(wall_s: f64) -> Self {
+        ShootingResult {
+            converged: false,
+            iterations: 0,
+            segments: 0,
+            residual_start: f64::INFINITY,
+            residual: f64::INFINITY,
+            lambda0: [f64::NAN; 5],
+            multipliers: [f64::NAN; 3],
+            theta_f_deg: f64::NAN,
+            t_f_s: f64::NAN,
+            psi: [f64::NAN; 2],
+            heat_rate_max: f64::NAN,
+            wall_s,
+            trajectory: Trajectory::default(),
+        }
+    }
+}
+
+/// Multiple shooting from `start` (module docs).
+fn shoot(p: &ShuttleReentry, start: &Start<'_>, opts: &ShootingOptions) -> ShootingResult {
+    let clock = std::time::Instant::now();
     let steps = ((opts.segment_s / opts.step_s).round() as usize).max(1);
     let seg = steps as f64 * opts.step_s;
-    let tf = sol.final_time;
+    let tf = start.tf;
+    if !tf.is_finite() {
+        return ShootingResult::failed(0.0);
+    }
     // nodes every `seg`, the last segment at least half a segment long
     let mut nodes = vec![0.0];
     while nodes.last().copied().unwrap_or(0.0) + 1.5 * seg < tf {
@@ -383,14 +520,14 @@ pub fn refine(p: &ShuttleReentry, sol: &Solution, opts: &ShootingOptions) -> Sho
     }
     let mut x0 = [0.0; NX];
     p.initial_state(&[], &mut x0);
-    let template: Vec<[f64; 2 * NX]> = nodes.iter().map(|t| interpolate(sol, *t)).collect();
+    let template: Vec<[f64; 2 * NX]> = nodes.iter().map(|t| (start.y_at)(*t)).collect();
     // scales: states by reference magnitudes; adjoints by their largest node magnitude
     let mut cont_scale = [1e3, 1e-2, 1e3, 1e2, 1e-2, 1.0, 1.0, 1.0, 1.0, 1.0];
     for i in 0..5 {
         let m = template.iter().map(|y| y[NX + i].abs()).fold(0.0, f64::max);
         cont_scale[5 + i] = if m > 0.0 { m } else { 1.0 };
     }
-    let lf = total_costate(sol, sol.times.len() - 1);
+    let lf = &start.y_f[NX..];
     let mut term_scale = [
         1e3,
         1e-2,
@@ -402,10 +539,9 @@ pub fn refine(p: &ShuttleReentry, sol: &Solution, opts: &ShootingOptions) -> Sho
         1.0,
     ];
     {
-        let nb = sol.times.len() - 1;
-        let x = &sol.states[nb * NX..(nb + 1) * NX];
+        let x = &start.y_f[..NX];
         let mut f = [0.0; NX];
-        p.dynamics(tf, x, &sol.control_values[nb * 2..nb * 2 + 2], 0, &mut f);
+        p.dynamics(tf, x, &start.u_f, 0, &mut f);
         let hs: f64 = (0..NX).map(|i| (lf[i] * f[i]).abs()).sum();
         if hs > 0.0 && hs.is_finite() {
             term_scale[7] = hs;
@@ -431,9 +567,9 @@ pub fn refine(p: &ShuttleReentry, sol: &Solution, opts: &ShootingOptions) -> Sho
             z[o + i] = lay.template[k][c];
         }
     }
-    z[n - 3..].copy_from_slice(&terminal_multipliers(p, sol));
-    let ends_of = |z: &[f64]| -> Option<Vec<([f64; 2 * NX], f64, f64)>> {
-        (0..kk).map(|k| lay.end(z, k)).collect()
+    z[n - 3..].copy_from_slice(&start.multipliers);
+    let ends_of = |z: &[f64]| -> Option<Vec<([f64; 2 * NX], f64)>> {
+        (0..kk).map(|k| lay.end(z, k, None)).collect()
     };
     let mut ends = ends_of(&z);
     let mut r = ends.as_ref().map(|e| lay.residual(&z, e));
@@ -464,7 +600,7 @@ pub fn refine(p: &ShuttleReentry, sol: &Solution, opts: &ShootingOptions) -> Sho
             };
             let mut e = ec.clone();
             if let Some(k) = k {
-                match lay.end(&zp, k) {
+                match lay.end(&zp, k, None) {
                     Some(v) => e[k] = v,
                     None => {
                         ok = false;
@@ -507,12 +643,24 @@ pub fn refine(p: &ShuttleReentry, sol: &Solution, opts: &ShootingOptions) -> Sho
         }
     }
     let residual = r.as_ref().map_or(f64::INFINITY, |r| norm(r));
-    let (y, tf, _) = ends
+    // the extremal at the final unknowns, step by step
+    let mut path = Vec::new();
+    for k in 0..kk {
+        if lay.end(&z, k, Some(&mut path)).is_none() {
+            break;
+        }
+    }
+    let heat_rate_max = path
+        .iter()
+        .map(|(_, y)| {
+            let x = State::from_column_slice(&y[..NX]);
+            let u = control(p, &x, &State::from_column_slice(&y[NX..]));
+            p.heat_rate(&y[..NX], &u)
+        })
+        .fold(f64::NEG_INFINITY, f64::max);
+    let (y, tf) = ends
         .as_ref()
-        .map_or(([f64::NAN; 2 * NX], f64::NAN, f64::NAN), |e| e[kk - 1]);
-    let heat_rate_max = ends.as_ref().map_or(f64::NAN, |e| {
-        e.iter().map(|v| v.2).fold(f64::NEG_INFINITY, f64::max)
-    });
+        .map_or(([f64::NAN; 2 * NX], f64::NAN), |e| e[kk - 1]);
     let mut psi = [0.0; 2];
     p.constraints(tf, &y[..NX], &mut psi);
     ShootingResult {
@@ -527,7 +675,8 @@ pub fn refine(p: &ShuttleReentry, sol: &Solution, opts: &ShootingOptions) -> Sho
         t_f_s: tf,
         psi,
         heat_rate_max,
-        wall_s: start.elapsed().as_secs_f64(),
+        wall_s: clock.elapsed().as_secs_f64(),
+        trajectory: Trajectory(path),
     }
 }
 

@@ -8,7 +8,10 @@
   (scipy returns values only; `Table.__call__` is the like-for-like hsv call, `Table.eval`
   also returns the gradient).
 
-    python3 crates/py/benches/bench_tables.py [--points N] [--rounds R]
+    python3 crates/py/benches/bench_tables.py [--points N] [--rounds R] [--threads T]
+
+`--threads 1` runs hsv's batches (its rayon pool) on one thread, for the per-core comparison with
+scipy, which is single-threaded (it sets RAYON_NUM_THREADS before hsv is imported).
 
 Every contender is timed once per round, rounds interleaved, and the best round is kept, so
 that load from other processes (the machine has 2 cores, shared) biases no contender. Wall
@@ -25,7 +28,7 @@ import time
 import numpy as np
 from scipy.interpolate import RegularGridInterpolator
 
-import hsv
+hsv = None  # imported in main(), after RAYON_NUM_THREADS is set
 
 
 def timed(fn):
@@ -89,13 +92,21 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--points", type=int, default=1_000_000)
     ap.add_argument("--rounds", type=int, default=5)
+    ap.add_argument("--threads", type=int, default=None, help="rayon threads for hsv (default: all cores)")
     args = ap.parse_args()
+    if args.threads is not None:
+        os.environ["RAYON_NUM_THREADS"] = str(args.threads)
+    global hsv
+    import hsv as hsv_module
     import scipy
+
+    hsv = hsv_module
 
     load = os.getloadavg()[0]
     print(
         f"hsv {hsv.__version__}, numpy {np.__version__}, scipy {scipy.__version__}; {os.cpu_count()} cores, "
-        f"load average {load:.1f}; {args.points:.0e} random points; best of {args.rounds} interleaved rounds"
+        f"load average {load:.1f}; {args.points:.0e} random points; best of {args.rounds} interleaved rounds; "
+        f"hsv threads: {os.environ.get('RAYON_NUM_THREADS', 'all cores')}"
     )
     print("  eval = Table.eval (values + gradients), call = Table.__call__ (values only); Rust = bare eval_batch of the same")
     for uniform in (False, True):

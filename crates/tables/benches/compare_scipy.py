@@ -5,12 +5,16 @@ points of crates/tables/benches/tables.rs (same formulas), batched.
     python3 crates/tables/benches/compare_scipy.py [--points N] [--repeat R] [--dims 3 ...] [--no-pchip]
 
 Prints ns per point for the value and, where scipy supports it (`nu=`, the
-spline methods), the value plus the N first derivatives (N+1 calls).
+spline methods), the value plus the N first derivatives (N+1 calls): the
+best wall time and the best process CPU time of the repeats (scipy runs on
+one thread, so on a machine shared with other work the CPU time is the
+steadier measure; compare it with `examples/kernel_timing.rs`).
 Needs numpy and scipy (`pip install scipy`).
 """
 
 import argparse
 import math
+import os
 import time
 
 import numpy as np
@@ -42,12 +46,14 @@ def points(nd, count):
 
 
 def best_time(fn, repeat):
-    best = math.inf
+    """(best wall, best process CPU) seconds over `repeat` calls."""
+    best, best_cpu = math.inf, math.inf
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        c0, t0 = time.process_time(), time.perf_counter()
         fn()
         best = min(best, time.perf_counter() - t0)
-    return best
+        best_cpu = min(best_cpu, time.process_time() - c0)
+    return best, best_cpu
 
 
 def main():
@@ -59,9 +65,12 @@ def main():
     args = ap.parse_args()
     import scipy
 
-    print(f"scipy {scipy.__version__}, numpy {np.__version__}; best of {args.repeat}; ns per point")
-    print("| dims | spacing | method | points | value | value+gradient |")
-    print("| --- | --- | --- | --- | --- | --- |")
+    print(
+        f"scipy {scipy.__version__}, numpy {np.__version__}; best of {args.repeat}; ns per point; "
+        f"load average {os.getloadavg()[0]:.1f}"
+    )
+    print("| dims | spacing | method | points | value (wall) | value+gradient (wall) | value (CPU) | value+gradient (CPU) |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
     for nd in args.dims:
         n = SIZES[nd]
         for uniform in (True, False):
@@ -89,8 +98,12 @@ def main():
                 except (TypeError, ValueError, NotImplementedError):
                     tg = None
                 spacing = "uniform" if uniform else "non-uniform"
-                g = f"{tg / npts * 1e9:.0f}" if tg is not None else "n/a"
-                print(f"| {nd}-D | {spacing} | {method} | {npts} | {tv / npts * 1e9:.0f} | {g} |", flush=True)
+                ns = lambda t: f"{t / npts * 1e9:.0f}"  # noqa: E731
+                g = (ns(tg[0]), ns(tg[1])) if tg is not None else ("n/a", "n/a")
+                print(
+                    f"| {nd}-D | {spacing} | {method} | {npts} | {ns(tv[0])} | {g[0]} | {ns(tv[1])} | {g[1]} |",
+                    flush=True,
+                )
 
 
 if __name__ == "__main__":

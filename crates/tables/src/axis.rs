@@ -232,13 +232,16 @@ impl Axis {
         }
     }
 
-    /// As [`Axis::cell`], but first tries the cell `hint` and its right
-    /// neighbour (cheap for ordered sweeps such as a trajectory).
+    /// As [`Axis::cell`], but on an axis searched by bisection (one too
+    /// long for the O(1) lookups) first tries the cell `hint` and its right
+    /// neighbour (cheap for ordered sweeps such as a trajectory). Uniform
+    /// and bucketed axes ignore the hint: their O(1) search is cheaper than
+    /// testing it, and does not mispredict on points in random order.
     #[inline(always)]
     pub fn cell_hinted(&self, x: f64, hint: usize) -> usize {
         let p = &self.points[..];
         let last = p.len() - 2;
-        if self.inv_h.is_none() && hint <= last {
+        if self.inv_h.is_none() && self.buckets.is_empty() && hint <= last {
             let in_cell = |i: usize| (i == 0 || x >= p[i]) && (i == last || x < p[i + 1]);
             if in_cell(hint) {
                 return hint;

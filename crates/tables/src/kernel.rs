@@ -876,14 +876,25 @@ pub(crate) fn eval_f64<const GRAD: bool>(
     hints: Option<&mut [usize; MAX_DIMS]>,
 ) -> Result<(f64, AxisMask), TableError> {
     #[cfg(target_arch = "x86_64")]
-    if inner.simd && inner.axes.len() == 3 && inner.opts.scheme == Scheme::TensorHermite {
+    if inner.simd && inner.axes.len() == 3 {
         // SAFETY: `inner.simd` is set only when the CPU reports AVX2.
-        return unsafe {
-            match hints {
-                None => avx2::eval3::<GRAD, false>(inner, x, grad, &mut [0; MAX_DIMS]),
-                Some(h) => avx2::eval3::<GRAD, true>(inner, x, grad, h),
+        match (inner.opts.scheme, hints) {
+            (Scheme::TensorHermite, None) => {
+                return unsafe { avx2::eval3::<GRAD, false>(inner, x, grad, &mut [0; MAX_DIMS]) };
             }
-        };
+            (Scheme::TensorHermite, Some(h)) => {
+                return unsafe { avx2::eval3::<GRAD, true>(inner, x, grad, h) };
+            }
+            (Scheme::Draper, None) => {
+                return unsafe {
+                    avx2::eval3_draper::<GRAD, false>(inner, x, grad, &mut [0; MAX_DIMS])
+                };
+            }
+            (Scheme::Draper, Some(h)) => {
+                return unsafe { avx2::eval3_draper::<GRAD, true>(inner, x, grad, h) };
+            }
+            (Scheme::Linear, h) => return eval::<f64, GRAD>(inner, x, grad, h),
+        }
     }
     eval::<f64, GRAD>(inner, x, grad, hints)
 }
@@ -898,7 +909,7 @@ pub(crate) fn eval_multi_f64<const GRAD: bool>(
     grads: &mut [f64],
 ) -> Result<AxisMask, TableError> {
     #[cfg(target_arch = "x86_64")]
-    if inner.simd && inner.axes.len() == 3 && inner.opts.scheme == Scheme::TensorHermite {
+    if inner.simd && inner.axes.len() == 3 && inner.opts.scheme != Scheme::Linear {
         // SAFETY: `inner.simd` is set only when the CPU reports AVX2.
         return unsafe { avx2::multi3::<GRAD>(inner, vrec, x, values, grads) };
     }
@@ -964,13 +975,20 @@ mod tests {
         for nd in 1..=4usize {
             for scheme in [Scheme::TensorHermite, Scheme::Draper, Scheme::Linear] {
                 for ex in [Extrapolate::Clamp, Extrapolate::LinearExtrapolate] {
+                    // Non-uniform and uniform axes (the O(1) and the bucket search).
                     let axes: Vec<Axis> = (0..nd)
                         .map(|k| {
                             let n = r.random_range(2..7usize);
                             let mut p = vec![r.random_range(-1.0..1.0)];
+                            let step = r.random_range(0.1..1.5);
+                            let uniform = r.random_bool(0.5);
                             for _ in 1..n {
                                 let last = p[p.len() - 1];
-                                p.push(last + r.random_range(0.1..1.5));
+                                p.push(if uniform {
+                                    p[0] + p.len() as f64 * step
+                                } else {
+                                    last + r.random_range(0.1..1.5)
+                                });
                             }
                             Axis::new(&format!("x{k}"), p).unwrap()
                         })
@@ -989,10 +1007,18 @@ mod tests {
                     let (fast, base) = (with_simd(t.inner(), true), with_simd(t.inner(), false));
                     let (mfast, mbase) = (with_simd(m.inner(), true), with_simd(m.inner(), false));
                     let (mut hf, mut hb) = ([0usize; MAX_DIMS], [0usize; MAX_DIMS]);
-                    for _ in 0..200 {
+                    for _ in 0..400 {
+                        // Random points inside and outside, some exactly on nodes
+                        // (the first and the last included).
                         let x: Vec<f64> = axes
                             .iter()
-                            .map(|a| a.lo() + r.random_range(-0.1..1.1) * (a.hi() - a.lo()))
+                            .map(|a| {
+                                if r.random_bool(0.25) {
+                                    a.points()[r.random_range(0..a.len())]
+                                } else {
+                                    a.lo() + r.random_range(-0.1..1.1) * (a.hi() - a.lo())
+                                }
+                            })
                             .collect();
                         let (mut gf, mut gb) = ([0.0; 6], [0.0; 6]);
                         let vf = eval_f64::<true>(&fast, &x, &mut gf, None).unwrap();

@@ -24,8 +24,8 @@
 //! The kernels are generic over the scalar ([`Real`]): `f64` for speed, or a
 //! num-dual number to differentiate exactly the code that runs. On x86_64
 //! CPUs with AVX2 (detected at run time; `HSV_TABLES_SIMD=0` turns it off)
-//! the kernels run through an AVX2 instantiation, and the 3-D tensor scheme
-//! in `f64` through a dedicated intrinsics kernel; both perform the same
+//! the kernels run through an AVX2 instantiation, and the 3-D tensor and
+//! Draper schemes in `f64` through dedicated intrinsics kernels; both perform the same
 //! operations in the same order as the baseline code (no FMA), so results
 //! are the same bits on every x86_64 machine.
 //!

@@ -63,6 +63,12 @@ impl Rk4Work {
             tmp: vec![0.0; n],
         }
     }
+
+    /// Stage derivatives `k2`, `k3` of the last [`rk4_step`] (the discrete
+    /// adjoint rebuilds the stage states from them without new evaluations).
+    pub fn k2_k3(&self) -> (&[f64], &[f64]) {
+        (&self.k2, &self.k3)
+    }
 }
 
 /// One classical RK4 step of length `h` from `(t, y0)` with `k1 = f(t, y0)`

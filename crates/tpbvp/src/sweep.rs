@@ -247,6 +247,7 @@ fn discrete_rk4_step<P: Problem + ?Sized>(
     st: StepRec,
     ya: &[f64],
     k1: &[f64],
+    k23: Option<&[f64]>,
     zb: &[f64],
     za: &mut [f64],
     w: &mut DiscreteWork,
@@ -264,12 +265,17 @@ fn discrete_rk4_step<P: Problem + ?Sized>(
     // stage states
     w.y[0].copy_from_slice(ya);
     w.k[0].copy_from_slice(k1);
+    if let Some(k23) = k23 {
+        // stage derivatives recorded by the forward step: no re-evaluation
+        w.k[1].copy_from_slice(&k23[..n1]);
+        w.k[2].copy_from_slice(&k23[n1..2 * n1]);
+    }
     for i in 1..4 {
         let (prev, rest) = w.k.split_at_mut(i);
         for r in 0..n1 {
             w.y[i][r] = ya[r] + cs[i] * prev[i - 1][r];
         }
-        if i < 4 {
+        if k23.is_none() && i < 3 {
             rhs(
                 p,
                 ctrl,
@@ -364,6 +370,10 @@ pub struct Sweep {
     pub fa: Vec<f64>,
     /// Derivatives at step ends, `steps x (n + 1)`.
     pub fb: Vec<f64>,
+    /// RK4 stage derivatives `(k2, k3)` of every step, `steps x 2 (n + 1)`
+    /// (filled for [`Method::Rk4Discrete`] only: the exact discrete adjoint
+    /// rebuilds the stage states from them instead of re-evaluating f).
+    pub stages: Vec<f64>,
     /// `[lambda; Lambda]` at step boundaries: `(steps + 1) x n (1 + q)`.
     pub z: Vec<f64>,
     /// Cutoff time tau.
@@ -436,6 +446,7 @@ impl Sweep {
             ys: Vec::new(),
             fa: Vec::new(),
             fb: Vec::new(),
+            stages: Vec::new(),
             z: Vec::new(),
             tau: f64::NAN,
             cost: f64::NAN,
@@ -573,6 +584,7 @@ impl Sweep {
         self.ys.clear();
         self.fa.clear();
         self.fb.clear();
+        self.stages.clear();
         self.events.clear();
         let state_switching = self.ns == 0;
         p.initial_state(params, &mut self.y[..n]);
@@ -689,6 +701,11 @@ impl Sweep {
                         self.ys.extend_from_slice(&self.y1);
                         self.fa.extend_from_slice(&self.k1);
                         self.fb.extend_from_slice(&self.fbuf);
+                        if let Method::Rk4Discrete { .. } = method {
+                            let (k2, k3) = self.rk.k2_k3();
+                            self.stages.extend_from_slice(k2);
+                            self.stages.extend_from_slice(k3);
+                        }
                         if finished {
                             break;
                         }
@@ -977,6 +994,8 @@ impl Sweep {
                     st,
                     ya,
                     fa,
+                    (self.stages.len() == s_count * 2 * n1)
+                        .then(|| &self.stages[j * 2 * n1..(j + 1) * 2 * n1]),
                     &zcur,
                     &mut za,
                     &mut dwork,

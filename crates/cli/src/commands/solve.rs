@@ -14,6 +14,14 @@
 //!   `q_within_5psf_fraction`, `altitude_min_ft`, `optimality`,
 //!   `switch_times_s`, `failure`, `output` and `previous_leg` when the
 //!   previous leg was solved on the way (see docs/LEGS.md).
+//! * `hsv solve --leg 3 CONFIG [-o OUT.mcap] [--json]` solves leg 3 (to orbit,
+//!   [`crate::legs::leg3`]) from a `leg = 3` config, leg 2 (and leg 1) first
+//!   when `[start] previous_leg_config` names it; `--json` holds the keys
+//!   above with `terminal` = `radius_minus_target_ft`, `v_down_ft_s`,
+//!   `inertial_speed_minus_circular_ft_s`, `switch_times_s` =
+//!   `{rocket_ignition, airbreathing_shutdown}` [s from the leg start], and
+//!   `inertial_speed_ft_s`, `circular_speed_ft_s`; `previous_leg` is leg 2's
+//!   object (with leg 1's inside it).
 //!
 //! The solves themselves ([`solve_leg`], [`solve_problem`]) are library
 //! functions shared with the Python wheel (`hsv.solve`, `hsv.solve_problem`
@@ -40,6 +48,7 @@ use serde_json::{Map, Value, json};
 use crate::CliError;
 use crate::config::LegConfig;
 use crate::histories::{History, HistoryError};
+use crate::legs::leg3::Leg3Summary;
 use crate::legs::{LegError, LegSummary};
 
 /// Arguments of `hsv solve`.
@@ -54,13 +63,17 @@ pub struct SolveArgs {
         required_unless_present_any = ["leg", "config"]
     )]
     pub problem: Option<String>,
-    /// Ascent leg number (1: takeoff to Q = Q_D; 2: constant Q), with CONFIG.
+    /// Ascent leg number (1: takeoff to Q = Q_D; 2: constant Q; 3: to orbit), with CONFIG.
     #[arg(long, value_name = "N", requires = "config")]
     pub leg: Option<u32>,
     /// Leg configuration file (with --leg), or a problem configuration
     /// (`problem = NAME`, e.g. data/cases/shuttle-reentry.toml) on its own.
     #[arg(value_name = "CONFIG")]
     pub config: Option<PathBuf>,
+    /// Full trajectory on the 9-state model from a `[full]` config
+    /// (data/cases/full.toml): the legs joined, then solved together.
+    #[arg(long, requires = "config", conflicts_with_all = ["leg", "problem"])]
+    pub full: bool,
     /// Print one JSON object instead of a text summary.
     #[arg(long)]
     pub json: bool,
@@ -165,12 +178,38 @@ impl From<RunError> for CliError {
     }
 }
 
+/// The summary of a finished leg: legs 1-2 or leg 3.
+#[derive(Debug)]
+pub enum LegOutcome {
+    /// Leg 1 or 2 (with the previous leg when it was solved on the way).
+    Leg(Box<LegSummary>),
+    /// Leg 3 (with leg 2, and leg 1 inside it, when solved on the way).
+    Leg3(Box<Leg3Summary>),
+}
+
+impl LegOutcome {
+    /// Accepted iterations of the leg itself.
+    pub fn iterations(&self) -> usize {
+        match self {
+            Self::Leg(s) => s.iterations,
+            Self::Leg3(s) => s.iterations,
+        }
+    }
+    /// Step-control failure message (the best iterate was reported).
+    pub fn failure(&self) -> Option<&str> {
+        match self {
+            Self::Leg(s) => s.failure.as_deref(),
+            Self::Leg3(s) => s.failure.as_deref(),
+        }
+    }
+}
+
 /// A finished leg solve (converged, stopped at the iteration limit,
 /// interrupted, or stopped by a step-control failure with the best iterate).
 #[derive(Debug)]
 pub struct LegRun {
-    /// The leg summary (with the solver's solution and the previous leg).
-    pub summary: LegSummary,
+    /// The leg summary (with the solver's solution and the previous legs).
+    pub summary: LegOutcome,
     /// The `--json` object (with `previous_leg` when one was solved).
     pub json: Value,
     /// The history (as written to the MCAP file, if one was asked for).
@@ -237,6 +276,9 @@ pub fn solve_leg(
             asked: asked.to_string(),
         });
     }
+    if cfg.leg == 3 {
+        return solve_leg3(&cfg, config_text, output, observer);
+    }
     let (setup, sum) = crate::legs::solve_config_with_setup(cfg, observer)?;
     let interrupted = sum.solution.interrupted;
     let written = output.map(|p| p.display().to_string());
@@ -248,10 +290,93 @@ pub fn solve_leg(
         .map_err(|e| output_error(output, e))?;
     finish_history(&mut history, &json, output)?;
     Ok(LegRun {
-        summary: sum,
+        summary: LegOutcome::Leg(Box::new(sum)),
         json,
         history,
         interrupted,
+    })
+}
+
+/// Leg 3 of [`solve_leg`] ([`crate::legs::leg3::solve_config_with_setup`],
+/// [`crate::legs::leg3::history`]).
+fn solve_leg3(
+    cfg: &LegConfig,
+    config_text: &str,
+    output: Option<&Path>,
+    observer: &mut dyn Observer,
+) -> Result<LegRun, RunError> {
+    let (setup, sum) = crate::legs::leg3::solve_config_with_setup(cfg, observer)?;
+    let interrupted = sum.solution.interrupted;
+    let written = output.map(|p| p.display().to_string());
+    let mut json = leg3_json(&setup.problem, &sum, written.as_deref());
+    if let Some(prev) = &sum.previous {
+        let mut j = leg_json(prev, None);
+        if let Some(p1) = &prev.previous {
+            j["previous_leg"] = leg_json(p1, None);
+        }
+        json["previous_leg"] = j;
+    }
+    let mut history = crate::legs::leg3::history(&setup.problem, &sum, config_text)
+        .map_err(|e| output_error(output, e))?;
+    finish_history(&mut history, &json, output)?;
+    Ok(LegRun {
+        summary: LegOutcome::Leg3(Box::new(sum)),
+        json,
+        history,
+        interrupted,
+    })
+}
+
+/// The `--json` object of leg 3 (without `previous_leg`): the legs' keys,
+/// `terminal` with the inertial speed's miss, `switch_times_s` as
+/// `{rocket_ignition, airbreathing_shutdown}` [s], the inertial and
+/// circular speeds.
+pub fn leg3_json(
+    p: &crate::legs::leg3::Leg3Problem,
+    s: &Leg3Summary,
+    output: Option<&str>,
+) -> Value {
+    let mut fs = Map::new();
+    for (n, v) in &s.final_state {
+        fs.insert((*n).to_string(), json!(v));
+    }
+    let mut terminal = Map::new();
+    for (n, v) in &s.terminal {
+        terminal.insert(n.clone(), json!(v));
+    }
+    terminal.insert(
+        "inertial_speed_minus_circular_ft_s".into(),
+        json!(s.inertial_speed_ft_s - s.circular_speed_ft_s),
+    );
+    let sol = &s.solution;
+    let nb = sol.times.len();
+    let r_ref = p.models[0].options.planet.r_ref_ft;
+    let altitude_min_ft = (0..nb)
+        .map(|b| sol.states[b * crate::legs::leg3::N] - r_ref)
+        .fold(f64::INFINITY, f64::min);
+    json!({
+        "leg": s.leg,
+        "converged": s.converged,
+        "interrupted": sol.interrupted,
+        "iterations": s.iterations,
+        "wall_s": s.wall_s,
+        "cost_lb": s.cost_lb,
+        "propellant_lb": s.propellant_lb,
+        "final_time_s": s.final_time_s,
+        "final_state": Value::Object(fs),
+        "terminal": Value::Object(terminal),
+        "q_max_psf": s.q_max_psf,
+        "q_within_5psf_fraction": s.q_within_5psf_fraction,
+        "altitude_min_ft": altitude_min_ft,
+        "optimality": s.optimality,
+        "switch_times_s": {
+            "rocket_ignition": s.switch_times_s[0],
+            "airbreathing_shutdown": s.switch_times_s[1],
+        },
+        "inertial_speed_ft_s": s.inertial_speed_ft_s,
+        "circular_speed_ft_s": s.circular_speed_ft_s,
+        "failure": s.failure,
+        "output": output,
     })
 }
 
@@ -421,6 +546,9 @@ fn problem_of_config(path: &Path) -> Result<String, CliError> {
 
 /// Run `hsv solve`.
 pub fn run(args: SolveArgs, out: &mut dyn Write) -> Result<(), CliError> {
+    if args.full {
+        return run_full(&args, out);
+    }
     if let Some(leg) = args.leg {
         return run_leg(leg, &args, out);
     }
@@ -525,15 +653,21 @@ fn run_leg(leg: u32, args: &SolveArgs, out: &mut dyn Write) -> Result<(), CliErr
         }
         Err(e) => return Err(e.into()),
     };
-    let sum = &run.summary;
     if args.json {
         writeln!(out, "{}", run.json).map_err(io_error)?;
     } else {
-        let mut legs = vec![];
-        if let Some(p) = &sum.previous {
-            legs.push(p.as_ref());
+        let mut legs: Vec<&LegSummary> = vec![];
+        let mut prev = match &run.summary {
+            LegOutcome::Leg(s) => s.previous.as_deref(),
+            LegOutcome::Leg3(s) => s.previous.as_deref(),
+        };
+        while let Some(p) = prev {
+            legs.insert(0, p);
+            prev = p.previous.as_deref();
         }
-        legs.push(sum);
+        if let LegOutcome::Leg(s) = &run.summary {
+            legs.push(s);
+        }
         for s in legs {
             writeln!(out, "leg           {}", s.leg).map_err(io_error)?;
             writeln!(out, "converged     {}", s.converged).map_err(io_error)?;
@@ -561,6 +695,9 @@ fn run_leg(leg: u32, args: &SolveArgs, out: &mut dyn Write) -> Result<(), CliErr
             }
             writeln!(out, "optimality    {:e}", s.optimality).map_err(io_error)?;
         }
+        if let LegOutcome::Leg3(s) = &run.summary {
+            print_leg3(out, s).map_err(io_error)?;
+        }
         if let Some(w) = &args.output {
             writeln!(out, "output        {}", w.display()).map_err(io_error)?;
         }
@@ -568,14 +705,131 @@ fn run_leg(leg: u32, args: &SolveArgs, out: &mut dyn Write) -> Result<(), CliErr
     if run.interrupted {
         return Err(interrupted_message(
             &format!("solve --leg {leg}"),
-            sum.iterations,
+            run.summary.iterations(),
             args.output.as_deref(),
         ));
     }
-    match &sum.failure {
+    match run.summary.failure() {
         Some(msg) => Err(CliError::Invalid(format!(
             "solve --leg {leg}: {msg}; best iterate reported"
         ))),
         None => Ok(()),
     }
+}
+
+/// `hsv solve --full CONFIG`: the legs (leg 2 with its leg 1) solved and
+/// joined, then the 9-state full trajectory ([`crate::legs::full`]).
+fn run_full(args: &SolveArgs, out: &mut dyn Write) -> Result<(), CliError> {
+    use std::io::IsTerminal;
+    let path = args
+        .config
+        .as_ref()
+        .ok_or_else(|| CliError::Invalid("solve --full: CONFIG is required".into()))?;
+    let cfg =
+        crate::legs::full::FullConfig::load(path).map_err(|e| CliError::Invalid(e.to_string()))?;
+    let text = std::fs::read_to_string(path).unwrap_or_default();
+    let tty = std::io::stderr().is_terminal();
+    let mut observer = StopOnFlag::new(stop_flag(), |r: &IterationRecord| {
+        if tty && r.iteration.is_multiple_of(10) {
+            eprint!(
+                "\r iter {:5}  cost {:12.3} lb  violation {:9.3e}  optimality {:9.3e}  t_f {:8.2} s  {:7.2} s   ",
+                r.iteration, r.cost, r.violation, r.optimality, r.final_time, r.wall_s
+            );
+        }
+    });
+    let result = crate::legs::full::solve_config(cfg, &mut observer);
+    if tty {
+        eprintln!();
+    }
+    let (setup, sum) = result.map_err(|e| CliError::Invalid(e.to_string()))?;
+    let output = args.output.as_deref();
+    let written = output.map(|p| p.display().to_string());
+    let mut json = sum.to_json(written.as_deref());
+    json["interrupted"] = Value::Bool(sum.solution.interrupted);
+    let mut history = crate::legs::full::history(&setup, &sum, &text)
+        .map_err(|e| CliError::from(output_error(output, e)))?;
+    finish_history(&mut history, &json, output).map_err(CliError::from)?;
+    if args.json {
+        writeln!(out, "{json}").map_err(io_error)?;
+    } else {
+        let w = |out: &mut dyn Write, s: String| writeln!(out, "{s}").map_err(io_error);
+        w(out, "full          legs 1-2 joined, 9-state model".into())?;
+        w(out, format!("converged     {}", sum.converged))?;
+        w(out, format!("iterations    {}", sum.iterations))?;
+        w(
+            out,
+            format!(
+                "wall time     {:.3} s (legs {:.3} s)",
+                sum.wall_s, sum.legs_wall_s
+            ),
+        )?;
+        w(
+            out,
+            format!(
+                "propellant    {:.1} lb (legs sum {:.1} lb)",
+                sum.propellant_lb, sum.legs_sum_propellant_lb
+            ),
+        )?;
+        w(out, format!("final time    {:.3} s", sum.final_time_s))?;
+        for (n, v) in &sum.terminal {
+            w(out, format!("terminal      {n} = {v:.4e}"))?;
+        }
+        w(out, format!("q max         {:.3} psf", sum.q_max_psf))?;
+        w(
+            out,
+            format!(
+                "elevon        {:.2} to {:.2} deg",
+                sum.elevon_range_deg[0], sum.elevon_range_deg[1]
+            ),
+        )?;
+        for (n, v) in &sum.final_state {
+            w(out, format!("final         {n} = {v}"))?;
+        }
+        w(out, format!("optimality    {:e}", sum.optimality))?;
+        if let Some(p) = output {
+            w(out, format!("output        {}", p.display()))?;
+        }
+    }
+    if sum.solution.interrupted {
+        return Err(interrupted_message("solve --full", sum.iterations, output));
+    }
+    match &sum.failure {
+        Some(msg) => Err(CliError::Invalid(format!(
+            "solve --full: {msg}; best iterate reported"
+        ))),
+        None => Ok(()),
+    }
+}
+
+/// The text summary of leg 3.
+fn print_leg3(out: &mut dyn Write, s: &Leg3Summary) -> std::io::Result<()> {
+    writeln!(out, "leg           3")?;
+    writeln!(out, "converged     {}", s.converged)?;
+    if s.solution.interrupted {
+        writeln!(out, "interrupted   true")?;
+    }
+    writeln!(out, "iterations    {}", s.iterations)?;
+    writeln!(out, "wall time     {:.3} s", s.wall_s)?;
+    writeln!(out, "propellant    {:.1} lb", s.propellant_lb)?;
+    writeln!(out, "cost          {:.3} lb", s.cost_lb)?;
+    writeln!(out, "final time    {:.3} s", s.final_time_s)?;
+    writeln!(
+        out,
+        "switch times  rocket ignition {:.3} s, air-breathing shutdown {:.3} s",
+        s.switch_times_s[0], s.switch_times_s[1]
+    )?;
+    for (n, v) in &s.terminal {
+        writeln!(out, "terminal      {n} = {v:.4e}")?;
+    }
+    writeln!(
+        out,
+        "inertial      {:.4} ft/s (circular {:.4} ft/s)",
+        s.inertial_speed_ft_s, s.circular_speed_ft_s
+    )?;
+    writeln!(out, "q max         {:.3} psf", s.q_max_psf)?;
+    for (n, v) in &s.final_state {
+        writeln!(out, "final         {n} = {v}")?;
+    }
+    writeln!(out, "optimality    {:e}", s.optimality)?;
+    Ok(())
 }

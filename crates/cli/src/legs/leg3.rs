@@ -39,8 +39,38 @@
 //! * cost `phi_3 = (m(tau_2) - m(tau_3)) g0` [lb] (Eq V.105) plus the
 //!   one-sided dynamic-pressure penalty `K_Q3 (Q - Q_D)^2 u0[Q - Q_D]` (Eq
 //!   V.108, the solver's inequality penalty with its gain schedule), the
-//!   equivalence-ratio bound `Phi_a <= phi_max` (phases 0-1) and the small
-//!   command-smoothing term of legs 1-2.
+//!   equivalence-ratio bound `Phi_a <= phi_max` (phases 0-1), the alpha
+//!   ceiling `alpha <= alpha_max` (default 12 deg, the aero tables' top: the
+//!   mirror of legs 1-2's floor, `c = (alpha - alpha_max)/1 deg * Q/Q_D`,
+//!   weighted by the dynamic pressure so that it fades out in vacuum) and the
+//!   small command-smoothing term of legs 1-2.
+//!
+//! # Switch-time bound, guess
+//! `t_ign >= 0` is an active bound from the shipped leg-2 end: [`solve_setup`]
+//! then pins the ignition at the leg start ([`Leg3Problem::pin_ignition`]:
+//! one switch time, phases renumbered; [`Leg3Summary::switch_times_s`] stays
+//! `[t_ign, t_off]`). The default guess is the linear-tangent steering law
+//! shot to the orbit conditions ([`build_guess`], `guess_law = "tangent"`).
+//! A start whose guess path passes within 1 deg of the pole is refused
+//! ([`pole_clearance`], [`APEX_LATITUDE_MAX_DEG`]).
+//!
+//! # Usage
+//! From a `leg = 3` config (`[leg3]` = [`Leg3Section`]; the start from
+//! `[initial_state]`, a leg-2 MCAP or a leg-2 config solved on the way):
+//! ```no_run
+//! use hsv_cli::config::LegConfig;
+//! use hsv_cli::legs::leg3;
+//! let cfg = LegConfig::load("data/cases/leg3.toml".as_ref()).unwrap();
+//! let (setup, sum) = leg3::solve_config_with_setup(&cfg, &mut ()).unwrap();
+//! let history = leg3::history(&setup.problem, &sum, "").unwrap();
+//! println!("{} lb, switches {:?}", sum.propellant_lb, sum.switch_times_s);
+//! # let _ = history;
+//! ```
+//! From a state (e.g. a leg-2 end, [`super::LegSummary::x_final`]):
+//! `setup(vehicle, atmosphere, x0, &section)` then `solve_setup(&setup,
+//! observer)` and `history(&setup.problem, &summary, config_text)` (unchanged
+//! signatures; `Leg3Setup` and `Leg3Summary` gained `previous`, the leg 2
+//! solved on the way, `None` from `setup`).
 //!
 //! Units: the dynamics crate's (ft, s, slug, rad); costs in lb.
 
@@ -59,7 +89,7 @@ use hsv_tpbvp::{
 };
 use serde::Deserialize;
 
-use crate::config::{ConfigError, InitialState};
+use crate::config::{ConfigError, InitialState, LegConfig};
 use crate::histories::ChannelSource;
 
 /// Number of states (the legs' augmented 7-state model).
@@ -70,6 +100,11 @@ pub const M: usize = 3;
 pub const NS: usize = 2;
 /// Scale of the equivalence-ratio penalty `c = (Phi_a - phi_max)/PHI_PEN_SCALE` (as legs 1-2).
 const PHI_PEN_SCALE: f64 = 0.01;
+/// Scale of the alpha-ceiling penalty `c = (alpha - alpha_max)/ALPHA_CEIL_SCALE_RAD * Q/Q_D`
+/// [rad] (1 deg; measured on data/cases/leg3-explicit.toml, docs/LEGS.md "Leg 3": with the
+/// floor's 0.1 deg the descent stops short of the terminal targets, with 0.25-0.5 deg it ends
+/// at a larger optimality measure).
+pub const ALPHA_CEIL_SCALE_RAD: f64 = std::f64::consts::PI / 180.0;
 
 /// `[leg3]` of a leg configuration: everything leg 3 adds to the leg-1/2
 /// fields (vehicle, atmosphere and initial state stay where they are).
@@ -106,6 +141,14 @@ pub struct Leg3Section {
     /// Commanded -> flown alpha and throttle lag [s] (as legs 1-2).
     #[serde(default = "d_lag")]
     pub lag_s: f64,
+    /// Ceiling on the flown alpha [deg] (default 12, the top of the aero
+    /// tables): the one-sided penalty `c = (alpha - alpha_max)/1 deg * Q/Q_D`
+    /// (the mirror of legs 1-2's alpha floor, weighted by the dynamic
+    /// pressure, as the aero forces the tables extrapolate: it holds alpha in
+    /// the data in dense air and leaves the thrust pointing free in vacuum),
+    /// with the penalty schedule above.
+    #[serde(default = "d_alpha_ceiling")]
+    pub alpha_max_deg: f64,
     /// Largest equivalence ratio [-]; default the vehicle's `phi_max`.
     #[serde(default)]
     pub phi_max: Option<f64>,
@@ -122,7 +165,21 @@ pub struct Leg3Section {
     /// at Phi_R = 1, u_R = 0, the throttle gradient vanishes).
     #[serde(default = "d_thr")]
     pub guess_rocket_throttle: f64,
-    /// Guess: largest commanded alpha of the guidance law [deg].
+    /// Guess: guidance law, `tangent` (linear-tangent thrust pitch, its two
+    /// numbers shot to the orbit conditions) or `vertical` (linear-acceleration
+    /// vertical guidance with a rocket-equation time-to-go).
+    #[serde(default = "d_law")]
+    pub guess_law: String,
+    /// Guess (`tangent`): first initial thrust pitch above the local
+    /// horizontal of the shooting [deg].
+    #[serde(default = "d_pitch")]
+    pub guess_pitch_deg: f64,
+    /// Guess (`tangent`): Newton iterations of the shooting [-].
+    #[serde(default = "d_shoot")]
+    pub guess_shooting_iterations: usize,
+    /// Guess: largest commanded alpha of the guidance law [deg] (default 12,
+    /// `alpha_max_deg`'s: a guess above the ceiling in dense air starts the
+    /// descent on a stiff penalty and ends it on a worse, less optimal iterate).
     #[serde(default = "d_amax")]
     pub guess_alpha_max_deg: f64,
     /// Guess: smallest commanded alpha of the guidance law [deg].
@@ -161,9 +218,23 @@ pub struct Leg3Section {
     /// first stage).
     #[serde(default = "d_cont")]
     pub continuation_factor: f64,
+    /// Restarts of the final stage from its best iterate after a
+    /// step-control failure (within `max_iterations` in all) [-].
+    #[serde(default = "d_restarts")]
+    pub restarts: usize,
     /// Continuation: iteration limit of the first stage [-].
     #[serde(default = "d_cont_it")]
     pub continuation_iterations: usize,
+    /// Reference size of the air-breathing throttle control `u_a` [-] (the
+    /// steepest-descent weighting U and the trust radius, Eq V.49).
+    #[serde(default = "d_sc_ua")]
+    pub scale_throttle_control: f64,
+    /// Reference size of the alpha command [deg] (as above).
+    #[serde(default = "d_sc_alpha")]
+    pub scale_alpha_deg: f64,
+    /// Reference size of the rocket throttle control `u_R` [-] (as above).
+    #[serde(default = "d_sc_ur")]
+    pub scale_rocket_throttle_control: f64,
     /// Switch-time reference magnitude (trust region and V weighting) [s].
     #[serde(default = "d_ts_ref")]
     pub switch_time_ref_s: f64,
@@ -196,6 +267,9 @@ fn d_qtol() -> f64 {
 fn d_ks() -> f64 {
     0.01
 }
+fn d_alpha_ceiling() -> f64 {
+    12.0
+}
 fn d_lag() -> f64 {
     2.0
 }
@@ -209,10 +283,19 @@ fn d_thr() -> f64 {
     0.99
 }
 fn d_amax() -> f64 {
-    40.0
+    12.0
 }
 fn d_amin() -> f64 {
     -40.0
+}
+fn d_law() -> String {
+    "tangent".into()
+}
+fn d_pitch() -> f64 {
+    30.0
+}
+fn d_shoot() -> usize {
+    20
 }
 fn d_tgo() -> f64 {
     30.0
@@ -244,8 +327,20 @@ fn d_qn() -> usize {
 fn d_cont() -> f64 {
     100.0
 }
+fn d_restarts() -> usize {
+    5
+}
 fn d_cont_it() -> usize {
     300
+}
+fn d_sc_ua() -> f64 {
+    0.05
+}
+fn d_sc_alpha() -> f64 {
+    0.01f64.to_degrees()
+}
+fn d_sc_ur() -> f64 {
+    0.05
 }
 fn d_ts_ref() -> f64 {
     10.0
@@ -303,6 +398,7 @@ impl Leg3Section {
         range("q_excess_tol_psf", self.q_excess_tol_psf, 1e-3, 100.0)?;
         range("smoothing_lb_s", self.smoothing_lb_s, 1e-6, 1e4)?;
         range("lag_s", self.lag_s, 0.05, 60.0)?;
+        range("alpha_max_deg", self.alpha_max_deg, 0.0, 90.0)?;
         if let Some(p) = self.phi_max {
             range("phi_max", p, 0.01, 10.0)?;
         }
@@ -324,6 +420,20 @@ impl Leg3Section {
             self.guess_rocket_throttle,
             0.01,
             0.9999,
+        )?;
+        if !["tangent", "vertical"].contains(&self.guess_law.as_str()) {
+            return Err(ConfigError::Invalid {
+                file: file.into(),
+                field: "leg3.guess_law".into(),
+                message: format!("`{}` is not one of tangent, vertical", self.guess_law),
+            });
+        }
+        range("guess_pitch_deg", self.guess_pitch_deg, 0.0, 80.0)?;
+        count(
+            "guess_shooting_iterations",
+            self.guess_shooting_iterations,
+            0,
+            1000,
         )?;
         range("guess_alpha_max_deg", self.guess_alpha_max_deg, 0.0, 60.0)?;
         range(
@@ -352,11 +462,25 @@ impl Leg3Section {
         range("tol_optimality", self.tol_optimality, 1e-14, 1.0)?;
         count("quasi_newton", self.quasi_newton, 0, 1000)?;
         range("continuation_factor", self.continuation_factor, 1.0, 1e6)?;
+        count("restarts", self.restarts, 0, 1000)?;
         count(
             "continuation_iterations",
             self.continuation_iterations,
             0,
             1_000_000,
+        )?;
+        range(
+            "scale_throttle_control",
+            self.scale_throttle_control,
+            1e-4,
+            10.0,
+        )?;
+        range("scale_alpha_deg", self.scale_alpha_deg, 1e-3, 30.0)?;
+        range(
+            "scale_rocket_throttle_control",
+            self.scale_rocket_throttle_control,
+            1e-4,
+            10.0,
         )?;
         range("switch_time_ref_s", self.switch_time_ref_s, 1e-3, 1e4)?;
         range("max_time_s", self.max_time_s, 10.0, 1e5)?;
@@ -419,6 +543,8 @@ pub struct Leg3Problem {
     pub lag_s: f64,
     /// Largest equivalence ratio [-].
     pub phi_max: f64,
+    /// Ceiling on the flown alpha [rad] (the third inequality, weighted by Q/Q_D).
+    pub alpha_max_rad: f64,
     /// Forward-integration limit [s].
     pub max_time_s: f64,
     /// Constraint tolerances (ft, ft/s), used as the solver's constraint
@@ -426,10 +552,17 @@ pub struct Leg3Problem {
     tol: std::cell::Cell<[f64; 2]>,
     /// Switch-time reference magnitude [s].
     pub switch_time_ref_s: f64,
+    /// Reference sizes of the controls `(u_a,c [-], alpha_c [rad], u_R [-])`.
+    pub control_scales: [f64; M],
     /// Reference cost [lb].
     pub cost_ref_lb: f64,
     /// Reference duration [s].
     pub time_ref_s: f64,
+    /// The rocket ignition pinned at the leg start (the active bound
+    /// `t_ign >= 0`): the problem then has one switch time, the air-breathing
+    /// shutdown, and phases 0, 1 are the engine phases 1, 2 of the module
+    /// docs. See [`Leg3Problem::pin_ignition`].
+    ignition_pinned: std::cell::Cell<bool>,
 }
 
 impl Leg3Problem {
@@ -466,11 +599,54 @@ impl Leg3Problem {
             k_s: s.smoothing_lb_s,
             lag_s: s.lag_s,
             phi_max,
+            alpha_max_rad: deg_to_rad(s.alpha_max_deg),
             max_time_s: s.max_time_s,
             tol: std::cell::Cell::new([s.tol_radius_ft, s.tol_v_down_ft_s]),
             switch_time_ref_s: s.switch_time_ref_s,
+            control_scales: [
+                s.scale_throttle_control,
+                deg_to_rad(s.scale_alpha_deg),
+                s.scale_rocket_throttle_control,
+            ],
             cost_ref_lb: 1.0e4,
             time_ref_s: 100.0,
+            ignition_pinned: std::cell::Cell::new(false),
+        }
+    }
+
+    /// Pin (or free) the rocket ignition at the leg start. Pinned, the
+    /// problem's switch times are `(t_off)` only and its phase `k` is the
+    /// engine phase `k + 1` (both engines, then rocket).
+    pub fn pin_ignition(&self, pinned: bool) {
+        self.ignition_pinned.set(pinned);
+    }
+
+    /// Whether the rocket ignition is pinned at the leg start.
+    pub fn ignition_pinned(&self) -> bool {
+        self.ignition_pinned.get()
+    }
+
+    /// Engine phase (0 air-breathing, 1 both, 2 rocket) of a solver phase.
+    pub fn engine_phase(&self, phase: usize) -> usize {
+        (phase + self.ignition_pinned() as usize).min(2)
+    }
+
+    /// The solver's switch times from the two engine times
+    /// `[t_ign, t_off]` (drops `t_ign` when pinned).
+    pub fn solver_switches(&self, sw: [f64; 2]) -> Vec<f64> {
+        if self.ignition_pinned() {
+            vec![sw[1]]
+        } else {
+            sw.to_vec()
+        }
+    }
+
+    /// The two engine times `[t_ign, t_off]` from the solver's switch times.
+    pub fn engine_switches(&self, sw: &[f64]) -> [f64; 2] {
+        if self.ignition_pinned() {
+            [0.0, sw[0]]
+        } else {
+            [sw[0], sw[1]]
         }
     }
 
@@ -491,9 +667,10 @@ impl Leg3Problem {
         self.tol.set(tol);
     }
 
-    /// The model of a phase (0 air-breathing, 1 both, 2 rocket).
+    /// The model of a solver phase (engine phase 0 air-breathing, 1 both, 2
+    /// rocket; shifted by one when the ignition is pinned).
     pub fn model(&self, phase: usize) -> &Model7<Vehicle> {
-        &self.models[phase.min(2)]
+        &self.models[self.engine_phase(phase)]
     }
 
     /// Q [psf] and dQ/dx (9).
@@ -560,10 +737,10 @@ impl Problem for Leg3Problem {
         2
     }
     fn n_switches(&self) -> usize {
-        NS
+        NS - self.ignition_pinned() as usize
     }
     fn n_inequalities(&self) -> usize {
-        2
+        3
     }
     fn initial_state(&self, _p: &[f64], x0: &mut [f64]) {
         x0.copy_from_slice(&self.x0);
@@ -618,12 +795,14 @@ impl Problem for Leg3Problem {
         lx[7] = -g[1];
     }
     fn inequalities(&self, _t: f64, x: &[f64], _u: &[f64], phase: usize, c: &mut [f64]) {
-        c[0] = if phase < 2 {
+        c[0] = if self.engine_phase(phase) < 2 {
             (x[8] * x[8] - self.phi_max) / PHI_PEN_SCALE
         } else {
             -1.0
         };
-        c[1] = self.q_and_grad(x).0 - self.q_limit_psf;
+        let (q, _) = self.q_and_grad(x);
+        c[1] = q - self.q_limit_psf;
+        c[2] = (x[7] - self.alpha_max_rad) / ALPHA_CEIL_SCALE_RAD * (q / self.q_limit_psf);
     }
     fn inequality_jacobians(
         &self,
@@ -634,10 +813,17 @@ impl Problem for Leg3Problem {
         cx: &mut [f64],
         _cu: &mut [f64],
     ) {
-        if phase < 2 {
+        if self.engine_phase(phase) < 2 {
             cx[8] = 2.0 * x[8] / PHI_PEN_SCALE;
         }
-        cx[N..2 * N].copy_from_slice(&self.q_and_grad(x).1);
+        let (q, qx) = self.q_and_grad(x);
+        cx[N..2 * N].copy_from_slice(&qx);
+        // c_2 = a w, a = (alpha - alpha_max)/scale, w = Q/Q_D
+        let a = (x[7] - self.alpha_max_rad) / ALPHA_CEIL_SCALE_RAD;
+        for (c, g) in cx[2 * N..3 * N].iter_mut().zip(qx) {
+            *c = a * g / self.q_limit_psf;
+        }
+        cx[2 * N + 7] += q / self.q_limit_psf / ALPHA_CEIL_SCALE_RAD;
     }
     fn terminal_cost(&self, _t: f64, x: &[f64]) -> f64 {
         self.propellant_lb(x)
@@ -677,9 +863,9 @@ impl Problem for Leg3Problem {
     fn scales(&self) -> Scales {
         Scales {
             states: vec![1.0e4, 1.0e-3, 1.0e-3, 1.0e3, 1.0e2, 1.0e2, 1.0e2, 0.02, 0.1],
-            controls: vec![0.05, 0.01, 0.05],
+            controls: self.control_scales.to_vec(),
             constraints: self.tol.get().to_vec(),
-            params: vec![self.switch_time_ref_s; NS],
+            params: vec![self.switch_time_ref_s; self.n_switches()],
             cost: self.cost_ref_lb,
             time: self.time_ref_s,
         }
@@ -757,15 +943,33 @@ fn guidance(p: &Leg3Problem, s: &Leg3Section, x: &[f64; N]) -> [f64; M] {
     [ua, alpha, u_r]
 }
 
-/// The guess: the guidance law flown (RK4, 0.5 s) through the leg's own
-/// phased dynamics with the guess switch times, to the cutoff; the command
-/// history becomes the solver's `intervals` control nodes.
-pub fn build_guess(p: &Leg3Problem, s: &Leg3Section) -> Result<Guess, Leg3Error> {
-    let sw = [s.guess_rocket_ignition_s, s.guess_airbreathing_shutdown_s];
-    let dt = 0.5;
+/// A guess flight: the commands held over each 0.5 s RK4 step of the
+/// leg's own phased dynamics (guess switch times) from `x0` to the cutoff.
+struct Flight {
+    /// Commands at t = 0, 0.5, 1, ... s.
+    hist: Vec<[f64; M]>,
+    /// State at the cutoff.
+    x: [f64; N],
+    /// Time of the cutoff [s].
+    t: f64,
+    /// Largest |latitude| on the way [rad].
+    max_abs_lat: f64,
+}
+
+/// RK4 step of the guess flights [s].
+const GUESS_DT: f64 = 0.5;
+
+fn fly(
+    p: &Leg3Problem,
+    s: &Leg3Section,
+    law: &mut dyn FnMut(f64, &[f64; N]) -> [f64; M],
+) -> Result<Flight, Leg3Error> {
+    let sw = p.solver_switches([s.guess_rocket_ignition_s, s.guess_airbreathing_shutdown_s]);
+    let dt = GUESS_DT;
     let mut x = p.x0;
     let mut t = 0.0;
     let mut hist: Vec<[f64; M]> = Vec::new();
+    let mut max_abs_lat: f64 = 0.0;
     let fail = |x: &[f64; N], t: f64| {
         let (a, b) = p.inertial_horizontal(x);
         Leg3Error::Unreachable {
@@ -778,9 +982,9 @@ pub fn build_guess(p: &Leg3Problem, s: &Leg3Section) -> Result<Guess, Leg3Error>
         }
     };
     loop {
-        // commands are held over each step (the guess is then re-sampled)
-        let u = guidance(p, s, &x);
+        let u = law(t, &x);
         hist.push(u);
+        max_abs_lat = max_abs_lat.max(x[2].abs());
         if p.cutoff(t, &x) >= 0.0 {
             break;
         }
@@ -806,7 +1010,131 @@ pub fn build_guess(p: &Leg3Problem, s: &Leg3Section) -> Result<Guess, Leg3Error>
         }
         t += dt;
     }
-    let t_f = t.max(dt);
+    Ok(Flight {
+        hist,
+        x,
+        t,
+        max_abs_lat,
+    })
+}
+
+/// Commands of the linear-tangent guess at `(t, x)`: air-breathing
+/// `guess_phi`, rocket throttle `guess_rocket_throttle`, and alpha pointing
+/// the thrust (the body axis) at the pitch `theta` above the local
+/// horizontal of the linear-tangent law, `tan(theta) = tan(theta0) (1 -
+/// t/t1)` (the optimal vacuum steering of a flat-Earth ascent):
+/// `alpha_c = theta - gamma` within `[guess_alpha_min_deg,
+/// guess_alpha_max_deg]`.
+fn tangent_law(s: &Leg3Section, theta0: f64, t1: f64, t: f64, x: &[f64; N]) -> [f64; M] {
+    let ua = s.guess_phi.max(0.0).sqrt();
+    let u_r = (1.0 / s.guess_rocket_throttle - 1.0).max(0.0).sqrt();
+    let gamma = (-x[5] / x[3].hypot(x[4])).atan();
+    let theta = (theta0.tan() * (1.0 - t / t1)).atan();
+    let alpha = (theta - gamma).clamp(
+        deg_to_rad(s.guess_alpha_min_deg),
+        deg_to_rad(s.guess_alpha_max_deg),
+    );
+    [ua, alpha, u_r]
+}
+
+/// The linear-tangent guess ([`tangent_law`]) with its two free numbers,
+/// the initial thrust pitch theta0 and the time t1 at which the pitch
+/// crosses the horizontal, found by a damped Newton iteration
+/// (finite-difference Jacobian) on the cutoff residuals `(r - r_targ, v3)`,
+/// at most `guess_shooting_iterations` iterations from theta0 =
+/// `guess_pitch_deg` and t1 = the rocket-equation burn time of the missing
+/// inertial speed; the best flight found is returned (the solver removes
+/// what is left).
+fn tangent_flight(p: &Leg3Problem, s: &Leg3Section) -> Result<(Flight, [f64; 2]), Leg3Error> {
+    let run = |th: f64, t1: f64| fly(p, s, &mut |t, x| tangent_law(s, th, t1, t, x));
+    // residuals scaled: 10 kft, 100 ft/s
+    let res = |f: &Flight| [(f.x[0] - p.r_target_ft) / 1.0e4, f.x[5] / 100.0];
+    let norm = |r: [f64; 2]| r[0].hypot(r[1]);
+    let rk = p.models[0].vehicle.rocket;
+    let ve = rk.isp_s * G0_FT_S2;
+    let mdot = s.guess_rocket_throttle * rk.thrust_max_lbf / ve;
+    let (a, b) = p.inertial_horizontal(&p.x0);
+    let dv = (p.v_circ_ft_s - a.hypot(b)).max(100.0);
+    let t_burn = p.x0[6] / mdot * (1.0 - (-dv / ve).exp());
+    let lo = [deg_to_rad(0.0), 10.0];
+    let hi = [deg_to_rad(80.0), p.max_time_s];
+    let mut z = [deg_to_rad(s.guess_pitch_deg), t_burn];
+    let mut best = run(z[0], z[1])?;
+    let mut r = res(&best);
+    for _ in 0..s.guess_shooting_iterations {
+        if norm(r) < 1e-4 {
+            break;
+        }
+        let h = [deg_to_rad(0.05), 0.5];
+        let mut jac = [[0.0; 2]; 2];
+        for j in 0..2 {
+            let mut zz = z;
+            zz[j] += h[j];
+            let rr = res(&run(zz[0], zz[1])?);
+            for i in 0..2 {
+                jac[i][j] = (rr[i] - r[i]) / h[j];
+            }
+        }
+        let det = jac[0][0] * jac[1][1] - jac[0][1] * jac[1][0];
+        if det.abs() < 1e-300 || !det.is_finite() {
+            break;
+        }
+        let dz = [
+            -(jac[1][1] * r[0] - jac[0][1] * r[1]) / det,
+            -(-jac[1][0] * r[0] + jac[0][0] * r[1]) / det,
+        ];
+        // damped: halve until the residual falls (or give up)
+        let mut lam = 1.0;
+        let mut improved = false;
+        for _ in 0..10 {
+            let zn = [
+                (z[0] + lam * dz[0]).clamp(lo[0], hi[0]),
+                (z[1] + lam * dz[1]).clamp(lo[1], hi[1]),
+            ];
+            if let Ok(f) = run(zn[0], zn[1]) {
+                let rn = res(&f);
+                if norm(rn) < norm(r) {
+                    z = zn;
+                    r = rn;
+                    best = f;
+                    improved = true;
+                    break;
+                }
+            }
+            lam *= 0.5;
+        }
+        if !improved {
+            break;
+        }
+    }
+    Ok((best, z))
+}
+
+/// The guess: the guidance law of `guess_law` flown (RK4, 0.5 s) through the
+/// leg's own phased dynamics with the guess switch times, to the cutoff; the
+/// command history becomes the solver's `intervals` control nodes.
+///
+/// * `tangent` (default): [`tangent_law`], its initial pitch and zero-pitch
+///   time shot to the orbit conditions ([`tangent_flight`]);
+/// * `vertical`: the linear-acceleration vertical guidance ([`guidance`]).
+pub fn build_guess(p: &Leg3Problem, s: &Leg3Section) -> Result<Guess, Leg3Error> {
+    let f = if s.guess_law == "vertical" {
+        fly(p, s, &mut |_t, x| guidance(p, s, x))?
+    } else {
+        tangent_flight(p, s)?.0
+    };
+    let lat = rad_to_deg(f.max_abs_lat);
+    if lat > APEX_LATITUDE_MAX_DEG {
+        let (apex, _) = pole_clearance(p, &p.x0);
+        return Err(Leg3Error::InitialState(format!(
+            "the guess path reaches latitude {lat:.2} deg (orbit inclination {apex:.2} deg), within {:.0} deg of the pole where the (longitude, latitude) chart is singular; start leg 3 on a heading further from the pole",
+            90.0 - APEX_LATITUDE_MAX_DEG
+        )));
+    }
+    let sw = p.solver_switches([s.guess_rocket_ignition_s, s.guess_airbreathing_shutdown_s]);
+    let hist = f.hist;
+    let dt = GUESS_DT;
+    let t_f = f.t.max(dt);
     let interp = |tt: f64, u: &mut [f64]| {
         let sidx = (tt / dt).clamp(0.0, (hist.len() - 1) as f64);
         let i0 = (sidx.floor() as usize).min(hist.len() - 1);
@@ -818,7 +1146,7 @@ pub fn build_guess(p: &Leg3Problem, s: &Leg3Section) -> Result<Guess, Leg3Error>
     };
     Ok(Guess {
         controls: ControlHistory::uniform(M, t_f, s.intervals, interp),
-        switches: sw.to_vec(),
+        switches: sw,
         params: vec![],
     })
 }
@@ -858,7 +1186,32 @@ pub struct Leg3Setup {
     pub guess: Guess,
     /// Solver options.
     pub options: SolverOptions,
+    /// Leg 2 (with leg 1 inside it) when it was solved on the way
+    /// ([`setup_config`] with `[start] previous_leg_config`).
+    pub previous: Option<Box<super::LegSummary>>,
 }
+
+/// Where a path from state `x` (9) stands against the pole of the
+/// (longitude, latitude) chart: `(apex latitude [deg], heading poleward)`.
+///
+/// The position moves on the great circle of the inertial velocity (central
+/// gravity, thrust and lift in the trajectory plane: no bank), whose highest
+/// latitude is the orbit inclination, `cos i = cos(mu) |sin(A_i)|` with the
+/// inertial azimuth `A_i` of `(v1, v2 + omega r cos mu)`; the Earth's
+/// rotation about the polar axis does not change latitudes. The chart's
+/// `1/cos(mu)` and `tan(mu)` terms stay bounded unless the path heads
+/// poleward toward an apex near 90 deg.
+pub fn pole_clearance(p: &Leg3Problem, x: &[f64]) -> (f64, bool) {
+    let (a, b) = p.inertial_horizontal(x);
+    let sin_az = b / a.hypot(b).max(1e-300);
+    let cos_i = (x[2].cos() * sin_az).abs().min(1.0);
+    (rad_to_deg(cos_i.acos()), a * x[2].signum() > 0.0)
+}
+
+/// Highest latitude [deg] the guess path may reach: above, [`build_guess`]
+/// (and so [`setup`]) refuses the start ([`pole_clearance`] gives the apex
+/// of the whole great circle).
+pub const APEX_LATITUDE_MAX_DEG: f64 = 89.0;
 
 /// Check the initial state and build problem, guess and options.
 pub fn setup(
@@ -889,7 +1242,101 @@ pub fn setup(
         problem,
         guess,
         options: options_of(section),
+        previous: None,
     })
+}
+
+/// Set up leg 3 from a validated `leg = 3` config: the vehicle and
+/// atmosphere of `[vehicle]`, the initial state from `[initial_state]`, from
+/// the last trajectory sample of a leg-2 MCAP history (`[start]
+/// previous_leg_mcap`) or from leg 2 solved on the way (`[start]
+/// previous_leg_config`, which solves leg 1 first when its own config says
+/// so); then [`setup`].
+pub fn setup_config(
+    cfg: &LegConfig,
+    observer: &mut dyn Observer,
+) -> Result<Leg3Setup, super::LegError> {
+    use super::LegError;
+    let bad = |field: &str, message: String| -> LegError {
+        ConfigError::Invalid {
+            file: cfg.file.clone(),
+            field: field.into(),
+            message,
+        }
+        .into()
+    };
+    if cfg.leg != 3 {
+        return Err(bad("leg", format!("{} is not 3", cfg.leg)));
+    }
+    let section = cfg
+        .leg3
+        .clone()
+        .ok_or_else(|| bad("leg3", "missing [leg3] section".into()))?;
+    let vehicle = super::vehicle_for(cfg)?;
+    let atm = hsv_dynamics::atmosphere::AtmosphereKind::parse(&cfg.vehicle.atmosphere)
+        .unwrap_or_default();
+    let start = cfg.start.as_ref();
+    let mut previous = None;
+    let x0 = if let Some(s) = &cfg.initial_state {
+        initial_state_from(s, &section)
+    } else if let Some(mcap) = start.and_then(|s| s.previous_leg_mcap.as_ref()) {
+        super::start_from_mcap(cfg, &cfg.dir.join(mcap))?
+    } else if let Some(prev) = start.and_then(|s| s.previous_leg_config.as_ref()) {
+        let path = cfg.dir.join(prev);
+        let pcfg = LegConfig::load(&path)?;
+        if pcfg.leg != 2 {
+            return Err(bad(
+                "start.previous_leg_config",
+                format!(
+                    "{} is a leg-{} config; leg 3 needs leg 2",
+                    path.display(),
+                    pcfg.leg
+                ),
+            ));
+        }
+        let sum = super::solve_config(pcfg, observer)?;
+        if sum.failure.is_some() || !sum.converged {
+            return Err(LegError::Solve {
+                file: cfg.file.clone(),
+                leg: sum.leg,
+                message: format!(
+                    "the previous leg did not converge ({}); leg 3 not started",
+                    sum.failure.as_deref().unwrap_or("iteration limit")
+                ),
+            });
+        }
+        let x = sum.x_final;
+        previous = Some(Box::new(sum));
+        x
+    } else {
+        return Err(bad(
+            "initial_state",
+            "leg 3 needs [initial_state] or [start]".into(),
+        ));
+    };
+    let mut st =
+        setup(vehicle, Atmosphere::new(atm), x0, &section).map_err(|source| LegError::Leg3 {
+            file: cfg.file.clone(),
+            source,
+        })?;
+    st.previous = previous;
+    Ok(st)
+}
+
+/// Set up and solve a validated `leg = 3` config ([`setup_config`],
+/// [`solve_setup`]); the summary carries leg 2 when it was solved on the
+/// way (`previous`).
+pub fn solve_config_with_setup(
+    cfg: &LegConfig,
+    observer: &mut dyn Observer,
+) -> Result<(Leg3Setup, Leg3Summary), super::LegError> {
+    let mut st = setup_config(cfg, observer)?;
+    let mut sum = solve_setup(&st, observer).map_err(|source| super::LegError::Leg3 {
+        file: cfg.file.clone(),
+        source,
+    })?;
+    sum.previous = st.previous.take();
+    Ok((st, sum))
 }
 
 /// Result of a leg-3 solve, with the figures the CLI reports (the keys of
@@ -932,6 +1379,8 @@ pub struct Leg3Summary {
     pub failure: Option<String>,
     /// The solver's solution (grid histories).
     pub solution: Solution,
+    /// Leg 2 when it was solved on the way (its own `previous` is leg 1).
+    pub previous: Option<Box<super::LegSummary>>,
 }
 
 /// Named state (units in the names).
@@ -993,16 +1442,41 @@ fn run(
 /// tolerances loosened by `continuation_factor` for at most
 /// `continuation_iterations`, then the final stage with the configured
 /// tolerances from its result. Iterations and wall time are the sums; the
-/// iteration record is the two stages' in order.
+/// iteration record is the stages' in order.
+///
+/// Active bound `t_ign >= 0`: when a stage ends with the rocket ignition at
+/// the leg start (within `1e-3 switch_time_ref_s`, or a step refused for
+/// putting it below zero), the ignition is pinned there
+/// ([`Leg3Problem::pin_ignition`]) and the solve goes on with the shutdown
+/// time as the only switch time (the ignition is then reported as 0: the
+/// optimum would light the rocket before leg 3 starts).
 pub fn solve_setup(
     setup: &Leg3Setup,
     observer: &mut dyn Observer,
 ) -> Result<Leg3Summary, Leg3Error> {
     let p = &setup.problem;
     let s = &setup.section;
+    p.pin_ignition(false);
     let tight = [s.tol_radius_ft, s.tol_v_down_ft_s];
     let mut guess = setup.guess.clone();
-    let mut first: Option<Solution> = None;
+    let mut done: Vec<Solution> = Vec::new();
+    // pin the ignition at the leg start when a stage left it on the bound
+    let pin_if_at_start = |sol: &Solution, failure: &Option<String>, guess: &mut Guess| -> bool {
+        if p.ignition_pinned() {
+            return false;
+        }
+        let t_ign = sol.switches[0];
+        let refused = failure
+            .as_deref()
+            .is_some_and(|f| f.contains("out of order"));
+        let at_bound =
+            t_ign <= 1e-3 * s.switch_time_ref_s || (refused && t_ign <= 0.05 * s.switch_time_ref_s);
+        if at_bound {
+            p.pin_ignition(true);
+            guess.switches = vec![sol.switches[1]];
+        }
+        at_bound
+    };
     if s.continuation_factor > 1.0 && s.continuation_iterations > 0 {
         p.set_tolerances(tight.map(|t| t * s.continuation_factor));
         let opts = SolverOptions {
@@ -1011,28 +1485,63 @@ pub fn solve_setup(
         };
         let r = run(p, guess.clone(), &opts, observer);
         p.set_tolerances(tight);
-        let (sol, _) = r?;
+        let (sol, failure) = r?;
+        if sol.interrupted {
+            // Ctrl-C in the first stage: its best iterate is the result
+            return Ok(summarize(p, sol, failure));
+        }
         guess = Guess {
             controls: sol.controls.clone(),
             switches: sol.switches.clone(),
             params: sol.params.clone(),
         };
-        first = Some(sol);
+        pin_if_at_start(&sol, &failure, &mut guess);
+        done.push(sol);
     }
-    let (mut sol, failure) = run(p, guess, &setup.options, observer)?;
-    if let Some(f) = first {
-        let n0 = f.iterations;
-        sol.iterations += n0;
+    let (mut sol, mut failure) = run(p, guess, &setup.options, observer)?;
+    // restarts of the final stage from its best iterate (fresh step
+    // control; the ignition pinned if it sits on its bound), while the
+    // iteration budget lasts
+    let mut restarts = 0;
+    let mut used = sol.iterations;
+    while !sol.interrupted && !sol.converged && restarts < s.restarts && used < s.max_iterations {
+        let mut retry = Guess {
+            controls: sol.controls.clone(),
+            switches: sol.switches.clone(),
+            params: sol.params.clone(),
+        };
+        let pinned = pin_if_at_start(&sol, &failure, &mut retry);
+        if failure.is_none() && !pinned {
+            break;
+        }
+        restarts += 1;
+        let opts = SolverOptions {
+            max_iterations: s.max_iterations - used,
+            ..setup.options.clone()
+        };
+        done.push(sol);
+        (sol, failure) = run(p, retry, &opts, observer)?;
+        used += sol.iterations;
+    }
+    // iterations, times and records of the stages in order
+    let mut n0 = 0;
+    let mut h = Vec::new();
+    for f in done {
         sol.wall_s += f.wall_s;
         sol.fevals += f.fevals;
         sol.jevals += f.jevals;
-        let mut h = f.history;
-        for mut r in std::mem::take(&mut sol.history) {
+        for mut r in f.history {
             r.iteration += n0;
             h.push(r);
         }
-        sol.history = h;
+        n0 += f.iterations;
     }
+    sol.iterations += n0;
+    for mut r in std::mem::take(&mut sol.history) {
+        r.iteration += n0;
+        h.push(r);
+    }
+    sol.history = h;
     Ok(summarize(p, sol, failure))
 }
 
@@ -1056,7 +1565,7 @@ pub fn summarize(p: &Leg3Problem, sol: Solution, failure: Option<String>) -> Leg
             .into_iter()
             .zip(sol.constraints.iter().copied())
             .collect(),
-        switch_times_s: [sol.switches[0], sol.switches[1]],
+        switch_times_s: p.engine_switches(&sol.switches),
         inertial_speed_ft_s: p.inertial_speed_ft_s(&x_final),
         circular_speed_ft_s: p.v_circ_ft_s,
         q_max_psf,
@@ -1065,6 +1574,7 @@ pub fn summarize(p: &Leg3Problem, sol: Solution, failure: Option<String>) -> Leg
         x_final,
         failure,
         solution: sol,
+        previous: None,
     }
 }
 
@@ -1155,8 +1665,8 @@ pub fn history(
     e.insert(
         "switch_times_s".into(),
         serde_json::json!({
-            "rocket_ignition_s": sum.switch_times_s[0],
-            "airbreathing_shutdown_s": sum.switch_times_s[1],
+            "rocket_ignition": sum.switch_times_s[0],
+            "airbreathing_shutdown": sum.switch_times_s[1],
         }),
     );
     e.insert(
@@ -1172,5 +1682,11 @@ pub fn history(
         fs.insert((*n).to_string(), serde_json::json!(v));
     }
     e.insert("final_state".into(), serde_json::Value::Object(fs));
+    // the G&C report (docs/REPORT.md), made with the vehicle the leg flew
+    let report = match crate::report::GncReport::from_history(&h, &p.models[0].vehicle) {
+        Ok(r) => r.to_json(),
+        Err(err) => serde_json::json!({ "error": err.to_string() }),
+    };
+    h.summary.extra.insert("gnc_report".into(), report);
     Ok(h)
 }

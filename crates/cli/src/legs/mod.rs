@@ -7,6 +7,7 @@
 //! Formulation, treatment of dQ/dt and measured results: docs/LEGS.md.
 
 pub mod channels;
+pub mod full;
 pub mod guess;
 pub mod leg3;
 pub mod problem;
@@ -48,6 +49,14 @@ pub enum LegError {
         file: String,
         /// Cause.
         source: GuessError,
+    },
+    /// Leg 3 set-up or solve ([`leg3::Leg3Error`]).
+    #[error("{file}: {source}")]
+    Leg3 {
+        /// Config file.
+        file: String,
+        /// Cause.
+        source: leg3::Leg3Error,
     },
     /// Solver failure without a usable iterate.
     #[error("{file}: leg {leg}: solver: {message}")]
@@ -118,7 +127,7 @@ pub struct LegSummary {
     pub previous: Option<Box<LegSummary>>,
 }
 
-fn vehicle_for(cfg: &LegConfig) -> Result<Vehicle, LegError> {
+pub(crate) fn vehicle_for(cfg: &LegConfig) -> Result<Vehicle, LegError> {
     let verr = |message: String| LegError::Vehicle {
         file: cfg.file.clone(),
         message,
@@ -244,6 +253,14 @@ fn options_of(cfg: &LegConfig) -> SolverOptions {
 /// Build the leg from a validated config: vehicle, model, initial state
 /// (solving the previous leg when the config says so), problem, guess.
 pub fn setup(cfg: LegConfig, observer: &mut dyn Observer) -> Result<LegSetup, LegError> {
+    if cfg.leg == 3 {
+        return Err(ConfigError::Invalid {
+            file: cfg.file.clone(),
+            field: "leg".into(),
+            message: "leg 3 is set up by legs::leg3::setup_config".into(),
+        }
+        .into());
+    }
     let vehicle = vehicle_for(&cfg)?;
     let phi_max = cfg.controls.phi_max.unwrap_or(vehicle.limits.phi_max);
     let atm = AtmosphereKind::parse(&cfg.vehicle.atmosphere).unwrap_or_default();
@@ -362,7 +379,7 @@ pub fn setup(cfg: LegConfig, observer: &mut dyn Observer) -> Result<LegSetup, Le
 
 /// The end state of a previous leg from its MCAP history (the last sample of
 /// the trajectory topic).
-fn start_from_mcap(cfg: &LegConfig, path: &Path) -> Result<[f64; 9], LegError> {
+pub(crate) fn start_from_mcap(cfg: &LegConfig, path: &Path) -> Result<[f64; 9], LegError> {
     let field = "start.previous_leg_mcap";
     let bad = |message: String| -> LegError {
         ConfigError::Invalid {

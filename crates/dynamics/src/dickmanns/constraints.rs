@@ -101,7 +101,22 @@ impl Constraint {
         let (rho, vel) = model.density_and_air_speed(x);
         let m = x[ix::M];
         let s = model.s_ref_ft2;
-        let f = |c: f64| self.value_generic(s, rho, vel, m, c);
+        // heating: the state factor K rho^n (V/V_ref)^m once, then a cubic in C_L per step
+        let pre = match self {
+            Self::Heating(h) => Some((
+                h.k * rho.powf(h.n_rho) * (vel / h.v_ref_ft_s).powf(h.m_vel),
+                h,
+            )),
+            Self::NormalAcceleration { .. } => None,
+        };
+        let f = |c: f64| match pre {
+            Some((a, h)) => a * (((c * h.q[3] + h.q[2]) * c + h.q[1]) * c + h.q[0]) - h.limit,
+            None => self.value_generic(s, rho, vel, m, c),
+        };
+        let d_dcl = |c: f64| match pre {
+            Some((a, h)) => a * ((3.0 * h.q[3] * c + 2.0 * h.q[2]) * c + h.q[1]),
+            None => self.d_dcl(s, rho, vel, m, c),
+        };
         let (mut lo, mut hi) = (lo, hi);
         let (flo, fhi) = (f(lo), f(hi));
         if flo * fhi > 0.0 || !(flo.is_finite() && fhi.is_finite()) {
@@ -118,7 +133,7 @@ impl Constraint {
             } else {
                 hi = c;
             }
-            let d = self.d_dcl(s, rho, vel, m, c);
+            let d = d_dcl(c);
             let cn = c - fc / d;
             let next = if d != 0.0 && cn >= lo && cn <= hi {
                 cn

@@ -62,7 +62,9 @@
 //! `e_2 = (-sin dchi, cos dchi, 0)` (horizontal, to the right): these are the seed's `-n_1, -n_2,
 //! n_3`. Thrust `T = b U_e - p_a A_e` (Eq 19) along `(cos eps cos sigma, sin eps, cos eps sin
 //! sigma)`. Drag polar `C_D = C_D0 + C_1 C_L + C_2 C_L^2 + C_3 C_L^3` (Eq 16), coefficients
-//! functions of Mach from 1-D tables (hsv-tables). Ambient pressure is `p_a = rho a^2 / 1.4`
+//! functions of Mach from 1-D tables (hsv-tables), optionally plus viscous-interaction
+//! increments tabulated over `V'_inf = M sqrt(C / Re_L)` ([`ViscousInteraction`], Sutherland
+//! viscosity; its f_x terms are in the num-dual checks). Ambient pressure is `p_a = rho a^2 / 1.4`
 //! (the Standard's own relation, exact for every atmosphere of [`crate::atmosphere`]), so that
 //! its altitude derivative follows from the density and speed-of-sound derivatives.
 //!
@@ -126,7 +128,8 @@ pub use constraints::{Constraint, Heating};
 pub use control::{AeroBound, Extremal, Extremize, FlowBound, extremal};
 pub use model::{
     AirModel, Coefficient, Dickmanns, DickmannsError, Eval, GradientTerms, Hamiltonian, Polar,
-    Rocket, Shape, Switches, Wind,
+    R_AIR_FT2_S2_R, Rocket, SUTHERLAND_BETA, SUTHERLAND_S_R, Shape, Switches, ViscousInteraction,
+    Wind,
 };
 pub use shuttle::{BettsEnd, BettsShuttle};
 

@@ -8,7 +8,7 @@ use super::{Control, NU, NX, State, iu, ix};
 use crate::atmosphere::{Atmosphere, AtmosphereKind};
 use crate::gravity::{J2_EARTH, MU_EARTH_FT3_S2, R_EQUATOR_FT};
 use crate::planet::OMEGA_EARTH_RAD_S;
-use crate::units::km_to_ft;
+use crate::units::{KG_PER_SLUG, M_PER_FT, R_PER_K, km_to_ft};
 
 /// Ratio of specific heats used for `p_a = rho a^2 / gamma`.
 const GAMMA_AIR: f64 = 1.4;
@@ -81,18 +81,7 @@ impl Coefficient {
         mach: Vec<f64>,
         values: Vec<f64>,
     ) -> Result<Self, DickmannsError> {
-        let axis = Axis::new("mach", mach).map_err(|source| DickmannsError::Table {
-            name: name.to_string(),
-            source: Box::new(source),
-        })?;
-        let opts =
-            TableOptions::scheme(Scheme::TensorHermite).with_extrapolate_all(Extrapolate::Clamp);
-        let t =
-            Table::new(name, vec![axis], values, opts).map_err(|source| DickmannsError::Table {
-                name: name.to_string(),
-                source: Box::new(source),
-            })?;
-        Self::from_table(name, t)
+        Self::from_table(name, hermite_table_1d(name, "mach", mach, values)?)
     }
     /// Wrap an existing table (must have exactly one axis, Mach).
     pub fn from_table(name: &str, t: Table) -> Result<Self, DickmannsError> {
@@ -131,6 +120,24 @@ impl Coefficient {
     }
 }
 
+/// A cubic-Hermite 1-D table over axis `axis`, clamped outside its range.
+fn hermite_table_1d(
+    name: &str,
+    axis: &str,
+    x: Vec<f64>,
+    values: Vec<f64>,
+) -> Result<Table, DickmannsError> {
+    let axis = Axis::new(axis, x).map_err(|source| DickmannsError::Table {
+        name: name.to_string(),
+        source: Box::new(source),
+    })?;
+    let opts = TableOptions::scheme(Scheme::TensorHermite).with_extrapolate_all(Extrapolate::Clamp);
+    Table::new(name, vec![axis], values, opts).map_err(|source| DickmannsError::Table {
+        name: name.to_string(),
+        source: Box::new(source),
+    })
+}
+
 /// Drag polar `C_D = C_D0 + C_1 C_L + C_2 C_L^2 + C_3 C_L^3` (Eq 16) and `C_L,max`.
 #[derive(Debug, Clone)]
 pub struct Polar {
@@ -138,6 +145,110 @@ pub struct Polar {
     pub c: [Coefficient; 4],
     /// Largest lift coefficient (Table 3 bound).
     pub cl_max: Coefficient,
+    /// Optional viscous-interaction increments of `C_D0 .. C_3` (added to the Mach values).
+    pub viscous: Option<ViscousInteraction>,
+}
+
+/// Sutherland's law for air in US units: `mu = beta T^1.5 / (T + S)` [slug/(ft s)], `T` [deg R]
+/// (`beta` = 1.458e-6 kg/(m s K^0.5) and `S` = 110.4 K converted).
+/// (1 kg/(m s) = M_PER_FT / KG_PER_SLUG slug/(ft s); `T_K^1.5/(T_K + S_K) = T_R^1.5/(T_R + S_R) /
+/// sqrt(1.8)`).
+pub const SUTHERLAND_BETA: f64 = 1.458e-6 * M_PER_FT / KG_PER_SLUG / 1.341_640_786_499_874;
+/// Sutherland's constant `S` [deg R] (110.4 K).
+pub const SUTHERLAND_S_R: f64 = 110.4 * R_PER_K;
+/// Gas constant of air [ft^2/(s^2 deg R)] (287.053 J/(kg K)).
+pub const R_AIR_FT2_S2_R: f64 = 287.053 / (M_PER_FT * M_PER_FT * R_PER_K);
+
+/// Viscous interaction on the polar: increments `dC_i(V'_inf)` of `C_D0, C_1, C_2, C_3`
+/// tabulated over the hypersonic viscous-interaction parameter
+/// `V'_inf = M sqrt(C) / sqrt(Re_L)`, `Re_L = rho V L / mu(T)`, with `mu` from Sutherland's
+/// law ([`SUTHERLAND_BETA`], [`SUTHERLAND_S_R`]) and the ambient temperature from the speed of
+/// sound, `T = a^2 / (gamma R)` (gamma = 1.4, [`R_AIR_FT2_S2_R`]). `C` is the Chapman-Rubesin
+/// constant `rho' mu' / (rho mu)` (taken constant). State dependence (for f_x):
+/// `d ln V' = d ln M + (d ln mu - d ln rho - d ln V) / 2` with
+/// `d ln mu = (1.5 - T/(T + S)) 2 d ln a`.
+#[derive(Debug, Clone)]
+pub struct ViscousInteraction {
+    /// Reference length L, ft, of the Reynolds number.
+    pub length_ft: f64,
+    /// Chapman-Rubesin constant C.
+    pub chapman_rubesin: f64,
+    /// Increments of `C_D0, C_1, C_2, C_3` over `V'_inf` (axis `v_prime`; `None`: no increment).
+    pub increments: [Option<Table>; 4],
+}
+
+impl ViscousInteraction {
+    /// From the reference length, the Chapman-Rubesin constant and increment tables over
+    /// `V'_inf` (`(v_prime, values)` per coefficient; cubic Hermite, clamped).
+    pub fn new(
+        length_ft: f64,
+        chapman_rubesin: f64,
+        increments: [Option<(Vec<f64>, Vec<f64>)>; 4],
+    ) -> Result<Self, DickmannsError> {
+        if !(length_ft > 0.0 && length_ft.is_finite()) {
+            return Err(DickmannsError::Range {
+                field: "viscous.length_ft",
+                value: length_ft,
+                allowed: "0 < L < inf",
+            });
+        }
+        if !(chapman_rubesin > 0.0 && chapman_rubesin.is_finite()) {
+            return Err(DickmannsError::Range {
+                field: "viscous.chapman_rubesin",
+                value: chapman_rubesin,
+                allowed: "0 < C < inf",
+            });
+        }
+        const NAMES: [&str; 4] = ["viscous_dcd0", "viscous_dc1", "viscous_dc2", "viscous_dc3"];
+        let mut tables: [Option<Table>; 4] = Default::default();
+        for (i, inc) in increments.into_iter().enumerate() {
+            if let Some((x, v)) = inc {
+                tables[i] = Some(hermite_table_1d(NAMES[i], "v_prime", x, v)?);
+            }
+        }
+        Ok(Self {
+            length_ft,
+            chapman_rubesin,
+            increments: tables,
+        })
+    }
+
+    /// Dynamic viscosity [slug/(ft s)] at temperature `t_r` [deg R] (Sutherland).
+    pub fn viscosity<T: Real>(t_r: T) -> T {
+        t_r.powf(1.5) * SUTHERLAND_BETA / (t_r + SUTHERLAND_S_R)
+    }
+
+    /// `V'_inf` from density [slug/ft^3], air speed [ft/s] and speed of sound [ft/s].
+    pub fn parameter<T: Real>(&self, rho: T, vel: T, a: T) -> T {
+        let t = a * a / (GAMMA_AIR * R_AIR_FT2_S2_R);
+        let re = rho * vel * self.length_ft / Self::viscosity(t);
+        vel / a * (re.recip() * self.chapman_rubesin).sqrt()
+    }
+
+    /// The increment of coefficient `i` and its derivative over `V'_inf`.
+    fn increment(&self, i: usize, vp: f64) -> (f64, f64) {
+        match &self.increments[i] {
+            None => (0.0, 0.0),
+            Some(t) => {
+                let mut g = [0.0];
+                match t.eval_grad(&[vp], &mut g) {
+                    Ok(e) => (e.value, g[0]),
+                    Err(_) => (f64::NAN, f64::NAN),
+                }
+            }
+        }
+    }
+
+    /// The increment of coefficient `i` over any scalar.
+    fn increment_generic<T: Real>(&self, i: usize, vp: T) -> T {
+        match &self.increments[i] {
+            None => T::from(0.0),
+            Some(t) => t
+                .eval_generic(&[vp])
+                .map(|(v, _)| v)
+                .unwrap_or(T::from(f64::NAN)),
+        }
+    }
 }
 
 /// Altitude-dependent horizontal wind (positive for north wind and east wind, i.e. blowing
@@ -468,6 +579,7 @@ impl Dickmanns {
                 tab("c3", vec![0.0, 0.05, 0.1, 0.12, 0.15, 0.15]),
             ],
             cl_max: tab("cl_max", vec![1.0, 0.9, 0.8, 0.75, 0.7, 0.7]),
+            viscous: None,
         };
         let alt: Vec<f64> = (0..=10).map(|i| km_to_ft(10.0 * i as f64)).collect();
         let ns: Vec<f64> = (0..=10).map(|i| 30.0 * (0.6 * i as f64).sin()).collect();
@@ -582,6 +694,16 @@ impl Dickmanns {
         (rho, (vns * vns + vew * vew + rd * rd).sqrt())
     }
 
+    /// The viscous-interaction parameter `V'_inf` at a state ([`ViscousInteraction`];
+    /// `None` without viscous interaction or without air).
+    pub fn viscous_parameter(&self, x: &State) -> Option<f64> {
+        let vi = self.polar.viscous.as_ref()?;
+        let (h, _) = self.altitude(x[ix::R], x[ix::LAT]);
+        let [rho, _, _, a, _] = self.air.eval(h);
+        let vel = self.kin(x).vel;
+        (rho > 0.0).then(|| vi.parameter(rho, vel, a))
+    }
+
     /// Ambient pressure `p_a = rho a^2 / 1.4` [psf] (0 with the atmosphere off).
     pub fn ambient_pressure(&self, x: &State) -> f64 {
         self.pressure(x).0
@@ -684,6 +806,25 @@ impl Dickmanns {
             let (ci, dci) = self.polar.c[i].eval(mach);
             c[i] = ci;
             gc[i] = scale(dci, &gmach);
+        }
+        if let Some(vi) = &self.polar.viscous
+            && rho > 0.0
+        {
+            // V'_inf and d ln V'/dx (ViscousInteraction docs)
+            let vp = vi.parameter(rho, vel, a);
+            let t = a * a / (GAMMA_AIR * R_AIR_FT2_S2_R);
+            let dlnmu_dlna = 2.0 * (1.5 - t / (t + SUTHERLAND_S_R));
+            let mut gvp = [0.0; 5];
+            for j in 0..5 {
+                gvp[j] = vp
+                    * (gmach[j] / mach
+                        + 0.5 * (dlnmu_dlna * ga[j] / a - gk[j] / k - gvel[j] / vel));
+            }
+            for i in 0..4 {
+                let (di, ddi) = vi.increment(i, vp);
+                c[i] += di;
+                axpy(&mut gc[i], ddi, &gvp);
+            }
         }
         Kin {
             k,
@@ -929,7 +1070,15 @@ impl Dickmanns {
             let (sg, cg) = (rd / vel, vah / vel);
             let (sdx, cdx) = ((vew * cc - vns * sc) / vah, (vew * sc + vns * cc) / vah);
             let mach = vel / a;
-            let c: [T; 4] = std::array::from_fn(|i| self.polar.c[i].eval_generic(mach));
+            let mut c: [T; 4] = std::array::from_fn(|i| self.polar.c[i].eval_generic(mach));
+            if let Some(vi) = &self.polar.viscous
+                && rho.re() > 0.0
+            {
+                let vp = vi.parameter(rho, vel, a);
+                for (i, ci) in c.iter_mut().enumerate() {
+                    *ci += vi.increment_generic(i, vp);
+                }
+            }
             let cd = c[0] + cl_ * c[1] + cl_ * cl_ * c[2] + cl_ * cl_ * cl_ * c[3];
             let qs = rho * vel * vel * (0.5 * self.s_ref_ft2);
             let (smu, cmu) = (mu.sin(), mu.cos());

@@ -188,6 +188,7 @@ impl BettsShuttle {
                     Coefficient::Const(cd[3]),
                 ],
                 cl_max: Coefficient::Const(a0 + a1 * f.bounds.alpha_deg[1]),
+                viscous: None,
             },
             wind: None,
             rocket: Rocket {

@@ -37,7 +37,83 @@ fn models() -> Vec<(String, Dickmanns)> {
         }
         out.push((format!("{:?} wind={}", m.switches, b(5)), m));
     }
+    // viscous interaction on the polar: every switch on, and the aligned path
+    for aligned in [false, true] {
+        let mut m = Dickmanns::example_vehicle();
+        m.polar.viscous = Some(example_viscous());
+        if aligned {
+            m.switches.aligned = true;
+            m.switches.rotation = false;
+            m.wind = None;
+        }
+        out.push((format!("{:?} viscous", m.switches), m));
+    }
     out
+}
+
+/// Viscous-interaction increments for the checks (Shuttle-like magnitudes: `V'_inf` is about
+/// 0.001 at 30 km and 0.1 at 90 km for L = 100 ft).
+fn example_viscous() -> ViscousInteraction {
+    let vp = vec![0.0, 0.005, 0.01, 0.02, 0.05, 0.1, 0.2];
+    ViscousInteraction::new(
+        100.0,
+        1.0,
+        [
+            Some((vp.clone(), vec![0.0, 0.002, 0.005, 0.012, 0.03, 0.06, 0.1])),
+            Some((
+                vp.clone(),
+                vec![0.0, -0.001, -0.002, -0.004, -0.008, -0.012, -0.015],
+            )),
+            Some((vp, vec![0.0, 0.01, 0.02, 0.03, 0.05, 0.08, 0.1])),
+            None,
+        ],
+    )
+    .unwrap()
+}
+
+#[test]
+fn viscous_interaction_parameter_matches_sutherland_and_its_definition() {
+    // Sutherland at sea level (288.15 K = 518.67 deg R): 1.7894e-5 kg/(m s) (US 1976),
+    // 3.7372e-7 slug/(ft s)
+    let mu = ViscousInteraction::viscosity(518.67f64);
+    assert!((mu / 3.7372e-7 - 1.0).abs() < 2e-4, "{mu}");
+    let mu_si = mu * crate::units::KG_PER_SLUG / crate::units::M_PER_FT;
+    assert!((mu_si / 1.7894e-5 - 1.0).abs() < 2e-4, "{mu_si}");
+    // V'_inf at a state against the definition, in SI: 70 km, 7 km/s, L = 100 ft
+    let mut m = Dickmanns::example_vehicle();
+    m.polar.viscous = Some(example_viscous());
+    m.switches.aligned = true;
+    m.switches.rotation = false;
+    m.switches.oblateness = false;
+    m.wind = None;
+    let h = km_to_ft(70.0);
+    let v = 7000.0 / 0.3048;
+    let x = State::from([v, 0.3, m.shape.r0_ft + h, 0.0, 0.2, 6000.0, 0.0]);
+    let vp = m.viscous_parameter(&x).unwrap();
+    let [rho, _, _, a, _] = m.air.eval(h);
+    let (rho_si, v_si, a_si, l_si) = (
+        crate::units::slug_ft3_to_kg_m3(rho),
+        7000.0,
+        a * crate::units::M_PER_FT,
+        100.0 * crate::units::M_PER_FT,
+    );
+    let t_k = a_si * a_si / (1.4 * 287.053);
+    let mu_k = 1.458e-6 * t_k.powf(1.5) / (t_k + 110.4);
+    let re = rho_si * v_si * l_si / mu_k;
+    let want = v_si / a_si / re.sqrt();
+    println!("V'_inf at 70 km, 7 km/s: {vp:.6e} (SI {want:.6e}), Re_L {re:.3e}, T {t_k:.2} K");
+    assert!((vp / want - 1.0).abs() < 1e-9, "{vp} {want}");
+    assert!(vp > 0.005 && vp < 0.05);
+    // the increments reach the polar coefficients: C_D differs from the Mach-only model
+    let mut plain = m.clone();
+    plain.polar.viscous = None;
+    let u = Control::from([0.4, 0.2, 0.0, 0.0, 0.0]);
+    let (f1, f0) = (m.rhs(&x, &u), plain.rhs(&x, &u));
+    assert!((f1[0] - f0[0]).abs() > 1e-3 * f0[0].abs(), "{f1} {f0}");
+    assert!(
+        ViscousInteraction::new(0.0, 1.0, Default::default()).is_err()
+            && ViscousInteraction::new(100.0, f64::NAN, Default::default()).is_err()
+    );
 }
 
 fn sample(rng: &mut ChaCha8Rng, model: &Dickmanns) -> (State, Control, State) {

@@ -418,39 +418,68 @@ impl Vehicle {
     /// recorded in `log`.
     #[inline]
     pub fn aero(&self, mach: f64, alpha: f64, delta_e: f64, log: &mut OutOfRangeLog) -> Aero {
+        let basic = self.aero_basic(mach, alpha, log);
+        self.aero_with_basic(&basic, mach, alpha, delta_e, log)
+    }
+
+    /// The delta_e-independent part of [`Vehicle::aero`] at (Mach, alpha \[rad\]): the basic
+    /// coefficients and Cmq with their partials (the delta_e partials zero). The trim iteration
+    /// evaluates it once per solve and only the elevon increments per iterate
+    /// ([`Vehicle::aero_with_basic`]); the sum is bit-identical to [`Vehicle::aero`].
+    #[inline]
+    pub fn aero_basic(&self, mach: f64, alpha: f64, log: &mut OutOfRangeLog) -> Aero {
         let mut vb = [0.0; 3];
         let mut gb = [[0.0; MAX_AXES]; 3];
         self.basic.eval(&[mach, alpha], &mut vb, &mut gb, log);
+        let mut vq = [0.0; 1];
+        let mut gq = [[0.0; MAX_AXES]; 1];
+        self.cmq.eval(&[mach, alpha], &mut vq, &mut gq, log);
+        Aero {
+            cl: vb[0],
+            cd: vb[1],
+            cm: vb[2],
+            cmq: vq[0],
+            dcl: [gb[0][0], gb[0][1], 0.0],
+            dcd: [gb[1][0], gb[1][1], 0.0],
+            dcm: [gb[2][0], gb[2][1], 0.0],
+            dcmq: [gq[0][0], gq[0][1], 0.0],
+        }
+    }
+
+    /// [`Vehicle::aero`] at `delta_e` from the basic part `basic` = [`Vehicle::aero_basic`] at
+    /// the same (Mach, alpha): evaluates the elevon-increment table only.
+    #[inline]
+    pub fn aero_with_basic(
+        &self,
+        basic: &Aero,
+        mach: f64,
+        alpha: f64,
+        delta_e: f64,
+        log: &mut OutOfRangeLog,
+    ) -> Aero {
         let mut ve = [0.0; 3];
         let mut ge = [[0.0; MAX_AXES]; 3];
         self.elevon
             .eval(&[mach, alpha, delta_e], &mut ve, &mut ge, log);
-        let mut vq = [0.0; 1];
-        let mut gq = [[0.0; MAX_AXES]; 1];
-        self.cmq.eval(&[mach, alpha], &mut vq, &mut gq, log);
         let k = self.elevon_multiplier;
-        let sum = |b: usize| -> (f64, [f64; 3]) {
+        let sum = |v: f64, g: &[f64; 3], b: usize| -> (f64, [f64; 3]) {
             (
-                vb[b] + k * ve[b],
-                [
-                    gb[b][0] + k * ge[b][0],
-                    gb[b][1] + k * ge[b][1],
-                    k * ge[b][2],
-                ],
+                v + k * ve[b],
+                [g[0] + k * ge[b][0], g[1] + k * ge[b][1], k * ge[b][2]],
             )
         };
-        let (cl, dcl) = sum(0);
-        let (cd, dcd) = sum(1);
-        let (cm, dcm) = sum(2);
+        let (cl, dcl) = sum(basic.cl, &basic.dcl, 0);
+        let (cd, dcd) = sum(basic.cd, &basic.dcd, 1);
+        let (cm, dcm) = sum(basic.cm, &basic.dcm, 2);
         Aero {
             cl,
             cd,
             cm,
-            cmq: vq[0],
+            cmq: basic.cmq,
             dcl,
             dcd,
             dcm,
-            dcmq: [gq[0][0], gq[0][1], 0.0],
+            dcmq: basic.dcmq,
         }
     }
 
