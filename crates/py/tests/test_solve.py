@@ -318,3 +318,34 @@ def test_to_pandas(leg1):
     assert isinstance(r.to_pandas("iterations"), pd.DataFrame)
     with pytest.raises(ValueError, match="what"):
         r.to_pandas("costates")
+
+
+LEG3 = DATA / "cases" / "leg3-explicit.toml"
+
+
+def test_leg3_from_python_reports_switch_times_and_orbit_terminals(tmp_path):
+    """Leg 3 (explicit start, shortened to 20 + 20 iterations) through hsv.solve: the
+    summary carries both switch times and the orbit terminal values, equal to the CLI's."""
+    text = LEG3.read_text()
+    short = re.sub(r"(?m)^max_iterations\s*=\s*\d+", "max_iterations = 20", text)
+    short = re.sub(r"(?m)^continuation_iterations\s*=\s*\d+", "continuation_iterations = 20", short)
+    assert short.count("= 20") >= 2
+    out = tmp_path / "leg3.mcap"
+    r = hsv.solve(short, leg=3, output=out)
+    s = r.summary
+    assert s["leg"] == 3
+    assert set(s["switch_times_s"]) == {"rocket_ignition", "airbreathing_shutdown"}
+    t_ign, t_off = s["switch_times_s"]["rocket_ignition"], s["switch_times_s"]["airbreathing_shutdown"]
+    assert 0.0 <= t_ign <= t_off
+    assert set(s["terminal"]) >= {"radius_minus_target_ft", "v_down_ft_s"}
+    # the cutoff is an event: inertial speed = circular speed at the end, whatever the iterate
+    assert abs(s["inertial_speed_ft_s"] - s["circular_speed_ft_s"]) < 1e-6
+    assert 40_000.0 < s["propellant_lb"] < 90_000.0
+    assert out.exists()
+    # the same config through the CLI gives the same figures
+    cfg = tmp_path / "leg3.toml"
+    cfg.write_text(short)
+    cli = json.loads(subprocess.run([HSV, "solve", "--leg", "3", str(cfg), "--json"],
+                                    check=True, capture_output=True, text=True).stdout)
+    assert_close({k: v for k, v in s.items() if k not in VOLATILE},
+                 {k: v for k, v in cli.items() if k not in VOLATILE})
