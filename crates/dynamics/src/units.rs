@@ -130,6 +130,21 @@ pub fn deg_to_rad(deg: f64) -> f64 {
 pub fn rad_to_deg(rad: f64) -> f64 {
     rad * DEG_PER_RAD
 }
+/// A longitude [rad] (any winding, as the state integrates it) as degrees east in `[0, 360)`, the
+/// range `[initial_state] longitude_deg` accepts, so a reported final state can start the next leg.
+///
+/// ```
+/// use hsv_dynamics::units::{deg_to_rad, longitude_deg_east};
+/// assert!((longitude_deg_east(deg_to_rad(439.5)) - 79.5).abs() < 1e-9);
+/// assert!((longitude_deg_east(deg_to_rad(-80.0)) - 280.0).abs() < 1e-9);
+/// assert_eq!(longitude_deg_east(0.0), 0.0);
+/// ```
+#[inline]
+pub fn longitude_deg_east(rad: f64) -> f64 {
+    let d = rad_to_deg(rad).rem_euclid(360.0);
+    // rem_euclid can round up to exactly 360 for tiny negative inputs
+    if d >= 360.0 { 0.0 } else { d }
+}
 
 /// A system of units for input and output (the CLI's `--units si|us`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]

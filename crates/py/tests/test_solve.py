@@ -66,7 +66,7 @@ def leg2_from_state(final_state, **solver):
         k: fs[k]
         for k in ["radius_ft", "longitude_deg", "latitude_deg", "v_north_ft_s", "v_east_ft_s", "v_down_ft_s", "mass_lb", "alpha_deg", "phi"]
     }
-    cfg["initial_state"]["longitude_deg"] %= 360.0
+    assert 0.0 <= cfg["initial_state"]["longitude_deg"] < 360.0  # reported east in [0, 360)
     cfg["solver"].update(solver)
     return cfg
 

@@ -1392,7 +1392,10 @@ pub fn named_state(p: &Leg3Problem, x: &[f64]) -> Vec<(&'static str, f64)> {
         ("radius_ft", x[0]),
         ("altitude_ft", x[0] - p.models[0].options.planet.r_ref_ft),
         ("orbit_altitude_nmi", (x[0] - p.r_target_ft) / FT_PER_NMI),
-        ("longitude_deg", rad_to_deg(x[1])),
+        (
+            "longitude_deg",
+            hsv_dynamics::units::longitude_deg_east(x[1]),
+        ),
         ("latitude_deg", rad_to_deg(x[2])),
         ("v_north_ft_s", x[3]),
         ("v_east_ft_s", x[4]),

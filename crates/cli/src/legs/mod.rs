@@ -459,7 +459,10 @@ pub fn named_state(p: &LegProblem, x: &[f64]) -> Vec<(&'static str, f64)> {
     vec![
         ("radius_ft", x[0]),
         ("altitude_ft", x[0] - p.model.options.planet.r_ref_ft),
-        ("longitude_deg", rad_to_deg(x[1])),
+        (
+            "longitude_deg",
+            hsv_dynamics::units::longitude_deg_east(x[1]),
+        ),
         ("latitude_deg", rad_to_deg(x[2])),
         ("v_north_ft_s", x[3]),
         ("v_east_ft_s", x[4]),
