@@ -162,11 +162,11 @@ fn default_interp() -> String {
 #[derive(Debug, Clone, Copy, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct InitialState {
-    /// Radius from the Earth's centre [ft].
+    /// Radius from the Earth's centre \[ft\].
     pub radius_ft: f64,
-    /// Longitude [deg].
+    /// Longitude \[deg\].
     pub longitude_deg: f64,
-    /// Geocentric latitude [deg].
+    /// Geocentric latitude \[deg\].
     pub latitude_deg: f64,
     /// Earth-relative velocity, north [ft/s].
     pub v_north_ft_s: f64,
@@ -174,9 +174,9 @@ pub struct InitialState {
     pub v_east_ft_s: f64,
     /// Earth-relative velocity, down [ft/s].
     pub v_down_ft_s: f64,
-    /// Mass [lb].
+    /// Mass \[lb\].
     pub mass_lb: f64,
-    /// Initial angle of attack [deg] (default: the guess schedule's first value).
+    /// Initial angle of attack \[deg\] (default: the guess schedule's first value).
     #[serde(default)]
     pub alpha_deg: Option<f64>,
     /// Initial equivalence ratio (default: the guess schedule's first value).
@@ -220,7 +220,7 @@ pub struct StartSection {
 pub struct TargetSection {
     /// Cutoff air-relative speed Omega (Eqs V.93-V.94) [ft/s].
     pub v_target_ft_s: f64,
-    /// Dynamic-pressure target/limit Q_D [psf].
+    /// Dynamic-pressure target/limit Q_D \[psf\].
     #[serde(default = "default_qd")]
     pub q_target_psf: f64,
 }
@@ -258,7 +258,7 @@ pub struct CostSection {
     /// Largest penalty gain [lb/(psf^2 s)].
     #[serde(default = "default_pmax")]
     pub penalty_max_lb_per_psf2_s: f64,
-    /// Allowed excess of Q over Q_D on leg 1 at convergence [psf].
+    /// Allowed excess of Q over Q_D on leg 1 at convergence \[psf\].
     #[serde(default = "default_qtol")]
     pub q_excess_tol_psf: f64,
     /// Control-smoothing weight K_s of K_s ((alpha_c - alpha)/1 deg)^2 +
@@ -304,7 +304,7 @@ impl Default for CostSection {
 #[serde(deny_unknown_fields)]
 pub struct ControlsSection {
     /// First-order lag between the commanded and the flown alpha and
-    /// throttle control [s] (makes dQ/dt a function of the state, so the
+    /// throttle control \[s\] (makes dQ/dt a function of the state, so the
     /// terminal constraint Psi = (Q - Q_D, dQ/dt) is exact; see docs/LEGS.md).
     #[serde(default = "default_lag")]
     pub lag_s: f64,
@@ -321,7 +321,7 @@ pub struct ControlsSection {
     /// Dynamic-pressure hold loop, rate gain [deg of alpha per psf/s of dQ/dt] (0: off).
     #[serde(default)]
     pub q_hold_kd_deg_per_psf_s: f64,
-    /// Lowest flown angle of attack [deg], penalised below (the inequality
+    /// Lowest flown angle of attack \[deg\], penalised below (the inequality
     /// penalty of Eq V.9 with the gain schedule of `[cost]`, per 0.1 deg).
     /// Omit for no floor, or give the aero data's lowest alpha (the winged
     /// cone's is -1 deg) to keep the solution inside the tables.
@@ -354,15 +354,15 @@ pub struct GuessSection {
     pub against: String,
     /// Breakpoints [s or Mach], strictly increasing (held beyond the ends).
     pub breakpoints: Vec<f64>,
-    /// Angle of attack at the breakpoints [deg].
+    /// Angle of attack at the breakpoints \[deg\].
     pub alpha_deg: Vec<f64>,
     /// Equivalence ratio at the breakpoints [-].
     pub phi: Vec<f64>,
-    /// Optional dynamic-pressure profile at the breakpoints [psf]: alpha is
+    /// Optional dynamic-pressure profile at the breakpoints \[psf\]: alpha is
     /// then set by a Q-tracking law, limited above by `alpha_deg`.
     #[serde(default)]
     pub q_track_psf: Option<Vec<f64>>,
-    /// Time constant of the Q-tracking law [s].
+    /// Time constant of the Q-tracking law \[s\].
     #[serde(default = "default_track_tc")]
     pub track_time_constant_s: f64,
 }
@@ -394,7 +394,7 @@ pub struct SolverSection {
     /// adjoint), `rk4` or `dormand_prince`.
     #[serde(default = "default_integrator")]
     pub integrator: String,
-    /// Largest RK4 step [s].
+    /// Largest RK4 step \[s\].
     #[serde(default = "default_step")]
     pub max_step_s: f64,
     /// Dormand-Prince relative tolerance [-].
@@ -409,7 +409,7 @@ pub struct SolverSection {
     /// Iteration limit [-].
     #[serde(default = "default_iters")]
     pub max_iterations: usize,
-    /// Convergence: |Q(tau) - Q_D| [psf].
+    /// Convergence: |Q(tau) - Q_D| \[psf\].
     #[serde(default = "default_tolq")]
     pub tol_q_psf: f64,
     /// Convergence: |dQ/dt(tau)| [psf/s].
@@ -424,14 +424,14 @@ pub struct SolverSection {
     /// Control weighting: `identity` or `min_h`.
     #[serde(default = "default_weighting")]
     pub weighting: String,
-    /// Forward integration gives up beyond this time [s].
+    /// Forward integration gives up beyond this time \[s\].
     #[serde(default = "default_tmax")]
     pub max_time_s: f64,
     /// Reference size of the throttle control `u_a` [-] (scales the
     /// steepest-descent weighting U and the trust radius, Eq V.49).
     #[serde(default = "default_scale_ua")]
     pub scale_throttle_control: f64,
-    /// Reference size of the alpha control [deg] (as above). Smaller values
+    /// Reference size of the alpha control \[deg\] (as above). Smaller values
     /// make the iteration move alpha less against the throttle.
     #[serde(default = "default_scale_alpha")]
     pub scale_alpha_deg: f64,

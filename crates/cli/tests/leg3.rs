@@ -274,7 +274,7 @@ fn adjoint_gradients_match_finite_differences() {
     assert!(fine[1] < 1e-4, "switch gradients at 0.25 s steps: {fine:?}");
 }
 
-/// Worst relative errors (controls, switch times) at RK4 step `h` [s].
+/// Worst relative errors (controls, switch times) at RK4 step `h` \[s\].
 fn gradient_errors(h: f64) -> [f64; 2] {
     let (_, mut sec) = load_case();
     sec.max_step_s = h;

@@ -79,13 +79,13 @@ pub struct CheckReport {
 pub struct Envelope {
     /// Mach range.
     pub mach: (f64, f64),
-    /// Altitude range [ft].
+    /// Altitude range \[ft\].
     pub altitude_ft: (f64, f64),
-    /// Angle of attack range [rad].
+    /// Angle of attack range \[rad\].
     pub alpha_rad: (f64, f64),
     /// Air-breathing equivalence ratio range.
     pub phi_a: (f64, f64),
-    /// Mass range [lbm].
+    /// Mass range \[lbm\].
     pub mass_lbm: (f64, f64),
 }
 

@@ -9,9 +9,9 @@ use crate::vehicle::OutOfRangeLog;
 pub struct NoTrimReport {
     /// Mach number.
     pub mach: f64,
-    /// Angle of attack [rad].
+    /// Angle of attack \[rad\].
     pub alpha_rad: f64,
-    /// Deflection returned (at a limit) [rad].
+    /// Deflection returned (at a limit) \[rad\].
     pub delta_e_rad: f64,
     /// Moment-coefficient residual left.
     pub residual: f64,
@@ -37,7 +37,7 @@ pub struct TrimStats {
 pub struct EvalContext {
     /// Out-of-range table evaluations.
     pub log: OutOfRangeLog,
-    /// Warm start of the trim secant iteration (previous solution) [rad].
+    /// Warm start of the trim secant iteration (previous solution) \[rad\].
     pub delta_e_prev_rad: f64,
     /// Trim statistics.
     pub trim: TrimStats,

@@ -16,19 +16,19 @@ use crate::vehicle_model::VehicleModel;
 /// Quantities along a 7-state history (units in the names).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Derived7 {
-    /// Geometric altitude above the reference sphere [ft].
+    /// Geometric altitude above the reference sphere \[ft\].
     pub altitude_ft: f64,
     /// Mach number.
     pub mach: f64,
-    /// Dynamic pressure [psf].
+    /// Dynamic pressure \[psf\].
     pub q_psf: f64,
     /// dQ/dt [psf/s].
     pub qdot_psf_s: f64,
-    /// Angle of attack [rad].
+    /// Angle of attack \[rad\].
     pub alpha_rad: f64,
-    /// Flight-path angle (Earth-relative) [rad], Eq V.76.
+    /// Flight-path angle (Earth-relative) \[rad\], Eq V.76.
     pub gamma_rad: f64,
-    /// Heading from north (Earth-relative) [rad], Eq V.77 (atan2 form).
+    /// Heading from north (Earth-relative) \[rad\], Eq V.77 (atan2 form).
     pub psi_rad: f64,
     /// d gamma / dt [rad/s].
     pub gamma_dot_rad_s: f64,
@@ -36,13 +36,13 @@ pub struct Derived7 {
     pub accel_relative_ft_s2: f64,
     /// Rate of change of inertial speed [ft/s^2].
     pub accel_inertial_ft_s2: f64,
-    /// Lift [lbf].
+    /// Lift \[lbf\].
     pub lift_lbf: f64,
-    /// Drag [lbf].
+    /// Drag \[lbf\].
     pub drag_lbf: f64,
-    /// Total thrust [lbf].
+    /// Total thrust \[lbf\].
     pub thrust_lbf: f64,
-    /// Air-breathing specific impulse [s] (0 when off).
+    /// Air-breathing specific impulse \[s\] (0 when off).
     pub isp_s: f64,
     /// Propellant mass flow, positive [slug/s].
     pub mass_flow_slug_s: f64,
@@ -50,7 +50,7 @@ pub struct Derived7 {
     pub phi_a: f64,
     /// Rocket throttle Phi_R = 1/(1+u_R^2) (reported even when the rocket is off).
     pub phi_r: f64,
-    /// Elevon deflection [rad].
+    /// Elevon deflection \[rad\].
     pub delta_e_rad: f64,
     /// Inertial speed |v + w x R| [ft/s].
     pub inertial_speed_ft_s: f64,

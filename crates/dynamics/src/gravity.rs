@@ -11,7 +11,7 @@
 pub const MU_EARTH_FT3_S2: f64 = 1.407_644_176e16;
 /// J2 zonal coefficient (WGS-84, unnormalized).
 pub const J2_EARTH: f64 = 1.082_629_821_31e-3;
-/// Equatorial radius for J2 [ft] (WGS-84 6,378,137 m).
+/// Equatorial radius for J2 \[ft\] (WGS-84 6,378,137 m).
 pub const R_EQUATOR_FT: f64 = 20_925_646.3;
 
 /// The J2 zonal term.
@@ -19,7 +19,7 @@ pub const R_EQUATOR_FT: f64 = 20_925_646.3;
 pub struct J2 {
     /// J2 coefficient [-].
     pub j2: f64,
-    /// Equatorial radius the coefficient refers to [ft].
+    /// Equatorial radius the coefficient refers to \[ft\].
     pub r_e_ft: f64,
 }
 
@@ -74,7 +74,7 @@ impl Gravity {
         }
     }
 
-    /// Acceleration and partials at radius `r` [ft] and geocentric latitude `lat` [rad].
+    /// Acceleration and partials at radius `r` \[ft\] and geocentric latitude `lat` \[rad\].
     #[inline]
     pub fn accel(&self, r: f64, lat: f64) -> GravityAccel {
         let mu = self.mu_ft3_s2;

@@ -1,7 +1,7 @@
 //! The seven-state trimmed model (seed Section V.B.3.b, Eqs V.70-V.92): states
 //! `x = (r, nu, mu, v1, v2, v3, m)` [ft, rad, rad, ft/s x3, slug], controls
 //! `u = (u_a, u_R, alpha)` with `Phi_a = u_a^2` (Eq V.91), `Phi_R = 1/(1 + u_R^2)` (Eq V.92) and
-//! alpha [rad]; the elevon is trimmed at every evaluation (Section V.B.3.f, [`crate::trim`]).
+//! alpha \[rad\]; the elevon is trimmed at every evaluation (Section V.B.3.f, [`crate::trim`]).
 //! f is Eq V.70 as derived in [`crate::eom`], f_x appendix B.1, f_u appendix B.2.
 //!
 //! ```
@@ -36,7 +36,7 @@ pub type Control7 = SVector<f64, 3>;
 pub enum ElevonMode {
     /// Trimmed at every evaluation (the seed's 7-state model, legs 1-2 and leg 3 until rocket on).
     Trim,
-    /// Held at a fixed deflection [rad] (e.g. 0 after rocket ignition, when the seed zeroes the
+    /// Held at a fixed deflection \[rad\] (e.g. 0 after rocket ignition, when the seed zeroes the
     /// elevon increments and the gimbal trims).
     Fixed(f64),
 }
@@ -91,7 +91,7 @@ pub struct Eval7 {
     pub fx: SMatrix<f64, 7, 7>,
     /// df/du (appendix B.2).
     pub fu: SMatrix<f64, 7, 3>,
-    /// Elevon deflection used [rad].
+    /// Elevon deflection used \[rad\].
     pub delta_e_rad: f64,
     /// d delta_e / d(x, u) (Eq V.141), zero unless trimmed and converged.
     pub ddelta_e: [f64; 10],

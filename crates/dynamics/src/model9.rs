@@ -1,7 +1,7 @@
 //! The nine-state model (seed Section V.B.2.b, Eqs V.19-V.37): states
 //! `x = (r, nu, mu, v1, v2, v3, theta, q, m)` [ft, rad, rad, ft/s x3, rad, rad/s, slug], controls
 //! `u = (u_a, u_R, delta_e, delta_R)` (Phi_a = u_a^2, Phi_R = 1/(1 + u_R^2), elevon and rocket
-//! gimbal [rad]). `alpha = theta - gamma` (Eq V.24), `theta' = q`, `q' = M_q / I_yy` with
+//! gimbal \[rad\]). `alpha = theta - gamma` (Eq V.24), `theta' = q`, `q' = M_q / I_yy` with
 //! `M_q = (Cm + Cmq q c/(2V)) Q c S + x_cg (D sin(alpha) + L cos(alpha))
 //!       + (x_arm - x_cg) Phi_R T_R sin(delta_R)`
 //! (Eqs V.29, V.33; `x_cg`, `x_arm` positive aft of the moment reference centre, so the seed's
@@ -32,7 +32,7 @@ pub struct Eval9 {
     pub fx: SMatrix<f64, 9, 9>,
     /// df/du (appendix A.2).
     pub fu: SMatrix<f64, 9, 4>,
-    /// Angle of attack [rad].
+    /// Angle of attack \[rad\].
     pub alpha_rad: f64,
     /// Pitching moment about the c.g. [ft lbf].
     pub moment_ftlbf: f64,

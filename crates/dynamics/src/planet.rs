@@ -4,7 +4,7 @@ use crate::gravity::Gravity;
 
 /// Earth rotation rate [rad/s] (WGS-84).
 pub const OMEGA_EARTH_RAD_S: f64 = 7.292_115e-5;
-/// The seed's spherical Earth radius [ft] (its takeoff radius, Eq V.142): altitude reference.
+/// The seed's spherical Earth radius \[ft\] (its takeoff radius, Eq V.142): altitude reference.
 pub const R_REF_FT: f64 = 20_909_723.0;
 
 /// Rotating spherical planet: altitude is `h = r - r_ref`.
@@ -14,7 +14,7 @@ pub struct Planet {
     pub gravity: Gravity,
     /// Rotation rate omega_e [rad/s].
     pub omega_rad_s: f64,
-    /// Reference radius for geometric altitude [ft].
+    /// Reference radius for geometric altitude \[ft\].
     pub r_ref_ft: f64,
 }
 
@@ -37,7 +37,7 @@ impl Planet {
             ..Self::default()
         }
     }
-    /// Geometric altitude [ft] of radius `r` [ft].
+    /// Geometric altitude \[ft\] of radius `r` \[ft\].
     #[inline]
     pub fn altitude_ft(&self, r: f64) -> f64 {
         r - self.r_ref_ft

@@ -49,7 +49,7 @@ pub enum TrimStatus {
 /// Result of [`trim_elevon`].
 #[derive(Debug, Clone, Copy)]
 pub struct TrimResult {
-    /// Trim deflection [rad] (TE up positive).
+    /// Trim deflection \[rad\] (TE up positive).
     pub delta_e_rad: f64,
     /// Moment-coefficient residual g at `delta_e_rad`.
     pub residual: f64,
@@ -70,8 +70,8 @@ fn moment(a: &Aero, k: f64, s: f64, c: f64) -> f64 {
     a.cm + k * (a.cd * s + a.cl * c)
 }
 
-/// Solve the elevon trim at Mach `mach`, angle of attack `alpha` [rad] and `k = x_cg / c`,
-/// starting from `warm` [rad] (the previous solution).
+/// Solve the elevon trim at Mach `mach`, angle of attack `alpha` \[rad\] and `k = x_cg / c`,
+/// starting from `warm` \[rad\] (the previous solution).
 pub fn trim_elevon<V: VehicleModel + ?Sized>(
     vehicle: &V,
     mach: f64,

@@ -130,7 +130,7 @@ pub fn deg_to_rad(deg: f64) -> f64 {
 pub fn rad_to_deg(rad: f64) -> f64 {
     rad * DEG_PER_RAD
 }
-/// A longitude [rad] (any winding, as the state integrates it) as degrees east in `[0, 360)`, the
+/// A longitude \[rad\] (any winding, as the state integrates it) as degrees east in `[0, 360)`, the
 /// range `[initial_state] longitude_deg` accepts, so a reported final state can start the next leg.
 ///
 /// ```

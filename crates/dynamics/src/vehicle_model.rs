@@ -42,9 +42,9 @@ pub trait VehicleModel {
         let _ = basic;
         self.aero(mach, alpha, delta_e, log)
     }
-    /// Air-breathing CT [ft^2] and Isp [s] with partials with respect to (phi, Mach, q_psf).
+    /// Air-breathing CT [ft^2] and Isp \[s\] with partials with respect to (phi, Mach, q_psf).
     fn propulsion(&self, phi: f64, mach: f64, q_psf: f64, log: &mut OutOfRangeLog) -> Propulsion;
-    /// Mass properties at mass `mass_lbm` [lbm] (derivatives per lbm).
+    /// Mass properties at mass `mass_lbm` \[lbm\] (derivatives per lbm).
     fn mass_properties(&self, mass_lbm: f64) -> MassProperties;
     /// True when every function is C-infinity (analytic data); false for interpolated tables
     /// (C1 at their knots), which the finite-difference checks treat with smaller steps.

@@ -565,7 +565,7 @@ fn propulsion_partials_match_central_differences_and_dual_numbers() {
 
 /// Representative ascent (seed V.C.2.a, figs V-6/V-18 described in the text): alpha high at
 /// takeoff, a transonic minimum, a gradual rise to Mach 6 and a decline above Mach 8; mass
-/// falling nearly linearly with Mach from 299,000 lb. (Mach, alpha [deg]).
+/// falling nearly linearly with Mach from 299,000 lb. (Mach, alpha \[deg\]).
 const ASCENT: [(f64, f64); 18] = [
     (0.3, 8.0),
     (0.5, 6.0),
@@ -612,7 +612,7 @@ fn cm_cg(v: &Vehicle, mach: f64, alpha: f64, de: f64, x_cg_ft: f64) -> f64 {
     a.cm + x_cg_ft / v.reference.c_ref_ft * (a.cd * alpha.sin() + a.cl * alpha.cos())
 }
 
-/// Trim deflection [deg] by bracketing + bisection within the limits, or None if no trim exists.
+/// Trim deflection \[deg\] by bracketing + bisection within the limits, or None if no trim exists.
 fn trim_deg(v: &Vehicle, mach: f64, x_sign: f64) -> Option<f64> {
     trim_deg_at(v, mach, schedule(mach), x_sign)
 }

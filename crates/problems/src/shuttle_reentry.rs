@@ -69,7 +69,7 @@ pub struct ShuttleReentry {
     pub heating: HeatingTreatment,
     /// Width `w` of the smooth maximum in `C_L,f` ([`HeatingTreatment::BoundaryArc`]).
     pub smoothing: f64,
-    /// `alpha_lo` [deg] of `C_L,lo = C_L(alpha_lo)` in `C_L,f` ([`HeatingTreatment::BoundaryArc`]):
+    /// `alpha_lo` \[deg\] of `C_L,lo = C_L(alpha_lo)` in `C_L,f` ([`HeatingTreatment::BoundaryArc`]):
     /// an added bound `alpha >= alpha_lo`, inactive at the optimum (module docs).
     pub alpha_floor_deg: f64,
     indirect_cache: std::cell::RefCell<Option<(u64, crate::shuttle_shooting::ShootingResult)>>,
@@ -184,7 +184,7 @@ impl ShuttleReentry {
         self.lift(&State::from_column_slice(x), u[0]).0
     }
 
-    /// Angle of attack [deg] of solver control `u` at state `x`.
+    /// Angle of attack \[deg\] of solver control `u` at state `x`.
     pub fn alpha_deg(&self, x: &[f64], u: &[f64]) -> f64 {
         let [a0, a1] = self.shuttle.cl_alpha;
         (self.lift_coefficient(x, u) - a0) / a1
@@ -483,7 +483,7 @@ pub struct Continuation {
     pub steps: Vec<(f64, f64, usize)>,
     /// Iterations over all steps.
     pub iterations: usize,
-    /// Wall time over all steps [s].
+    /// Wall time over all steps \[s\].
     pub wall_s: f64,
 }
 

@@ -38,9 +38,9 @@ use crate::shuttle_reentry::{HeatingTreatment, ShuttleReentry};
 /// Options of the shooting refinement.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ShootingOptions {
-    /// RK4 step [s].
+    /// RK4 step \[s\].
     pub step_s: f64,
-    /// Multiple-shooting segment length [s] (longer than t_f: single shooting).
+    /// Multiple-shooting segment length \[s\] (longer than t_f: single shooting).
     pub segment_s: f64,
     /// Newton iterations.
     pub max_iterations: usize,
@@ -76,15 +76,15 @@ pub struct ShootingResult {
     pub lambda0: [f64; 5],
     /// `(nu_h, nu_gamma, eta)`.
     pub multipliers: [f64; 3],
-    /// Final latitude [deg].
+    /// Final latitude \[deg\].
     pub theta_f_deg: f64,
-    /// Final time [s].
+    /// Final time \[s\].
     pub t_f_s: f64,
     /// Terminal constraints `(h - 80,000 ft, gamma + 5 deg [rad])`.
     pub psi: [f64; 2],
     /// Largest heating rate along the extremal [BTU/ft^2/s].
     pub heat_rate_max: f64,
-    /// Wall time [s].
+    /// Wall time \[s\].
     pub wall_s: f64,
     /// The extremal at the last unknowns.
     pub trajectory: Trajectory,

@@ -3,15 +3,15 @@
 //! Thin pyo3 + numpy bindings over the Rust crates, vectorized over whole numpy arrays (never
 //! a Python loop per point), releasing the GIL while the Rust code runs:
 //!
-//! * [`table::PyTable`] (`hsv.Table`): `hsv_tables` N-D tables, batch evaluation of values
+//! * `table::PyTable` (`hsv.Table`): `hsv_tables` N-D tables, batch evaluation of values
 //!   and gradients ([`hsv_tables::Table::eval_batch`]).
-//! * [`atmosphere::atmosphere`] (`hsv.atmosphere`): the `hsv_dynamics` standard atmospheres
+//! * `atmosphere::atmosphere` (`hsv.atmosphere`): the `hsv_dynamics` standard atmospheres
 //!   in SI or US units.
-//! * [`vehicle::PyVehicle`] (`hsv.Vehicle`): vehicle data, the 7- and 9-state models with
+//! * `vehicle::PyVehicle` (`hsv.Vehicle`): vehicle data, the 7- and 9-state models with
 //!   their analytic Jacobians and the elevon trim, over batches of states and controls.
-//! * [`solve`] (`hsv.solve`, `hsv.solve_problem`): ascent legs and the benchmark problems
+//! * `solve` (`hsv.solve`, `hsv.solve_problem`): ascent legs and the benchmark problems
 //!   through the `hsv_cli` pipeline of `hsv solve`, with progress callbacks and Ctrl-C.
-//! * [`history`] (`hsv.read_mcap`, `hsv.Result`): histories as numpy arrays, read with the
+//! * `history` (`hsv.read_mcap`, `hsv.Result`): histories as numpy arrays, read with the
 //!   `hsv_cli` MCAP reader.
 //!
 //! The `hsv.Result` class and the argument handling of `hsv.solve` live in Python
@@ -19,7 +19,7 @@
 //!
 //! Errors: Rust errors become `ValueError` (bad input; `OSError` for unreadable files;
 //! `hsv.ConfigError` and `hsv.HistoryError` are `ValueError`s, `hsv.SolveError` a
-//! `RuntimeError`) carrying the Rust message ([`errors`]). Units are those of the wrapped crates (US customary
+//! `RuntimeError`) carrying the Rust message (`errors`). Units are those of the wrapped crates (US customary
 //! in `hsv_dynamics`; `hsv.atmosphere` converts to SI on request).
 //!
 //! Build and install with `pip install ./crates/py` (maturin backend); the extension module

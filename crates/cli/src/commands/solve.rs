@@ -329,7 +329,7 @@ fn solve_leg3(
 
 /// The `--json` object of leg 3 (without `previous_leg`): the legs' keys,
 /// `terminal` with the inertial speed's miss, `switch_times_s` as
-/// `{rocket_ignition, airbreathing_shutdown}` [s], the inertial and
+/// `{rocket_ignition, airbreathing_shutdown}` \[s\], the inertial and
 /// circular speeds.
 pub fn leg3_json(
     p: &crate::legs::leg3::Leg3Problem,

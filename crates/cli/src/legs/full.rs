@@ -53,7 +53,7 @@ pub struct FullSection {
     /// Cutoff air-relative speed of the joined legs 1-2 [ft/s].
     #[serde(default = "d_vt")]
     pub v_target_ft_s: f64,
-    /// Q_D of the one-sided penalty and of the terminal constraint [psf].
+    /// Q_D of the one-sided penalty and of the terminal constraint \[psf\].
     #[serde(default = "d_q")]
     pub q_limit_psf: f64,
     /// Pitch loop: elevon per alpha error k_alpha [deg/deg].
@@ -62,13 +62,13 @@ pub struct FullSection {
     /// Pitch loop: elevon per pitch rate k_q [deg/(deg/s)].
     #[serde(default = "d_kq")]
     pub pitch_k_q_deg_per_deg_s: f64,
-    /// Elevon actuator lag T_e [s].
+    /// Elevon actuator lag T_e \[s\].
     #[serde(default = "d_te")]
     pub elevon_lag_s: f64,
-    /// Throttle lag T_a [s] (the legs' `lag_s`).
+    /// Throttle lag T_a \[s\] (the legs' `lag_s`).
     #[serde(default = "d_ta")]
     pub throttle_lag_s: f64,
-    /// Dynamic-pressure hold lag T_h [s] (the legs' alpha lag).
+    /// Dynamic-pressure hold lag T_h \[s\] (the legs' alpha lag).
     #[serde(default = "d_ta")]
     pub q_hold_lag_s: f64,
     /// Dynamic-pressure hold k_p [deg/psf] (the legs' `q_hold_kp_deg_per_psf`).
@@ -92,13 +92,13 @@ pub struct FullSection {
     /// Largest penalty gain [lb/(psf^2 s)].
     #[serde(default = "d_pmax")]
     pub penalty_max_lb_per_psf2_s: f64,
-    /// Allowed excess of Q over Q_D at convergence [psf].
+    /// Allowed excess of Q over Q_D at convergence \[psf\].
     #[serde(default = "d_qtol")]
     pub q_excess_tol_psf: f64,
     /// Throttle smoothing weight K_s [lb/s].
     #[serde(default = "d_ks")]
     pub smoothing_lb_s: f64,
-    /// Lowest flown alpha [deg] (penalised below).
+    /// Lowest flown alpha \[deg\] (penalised below).
     #[serde(default = "d_amin")]
     pub alpha_min_deg: f64,
     /// Largest equivalence ratio [-]; default the vehicle's.
@@ -107,13 +107,13 @@ pub struct FullSection {
     /// Control intervals [-].
     #[serde(default = "d_int")]
     pub intervals: usize,
-    /// RK4 step of `rk4_discrete` [s] (must resolve the closed pitch loop).
+    /// RK4 step of `rk4_discrete` \[s\] (must resolve the closed pitch loop).
     #[serde(default = "d_step")]
     pub max_step_s: f64,
     /// Iteration limit [-].
     #[serde(default = "d_iter")]
     pub max_iterations: usize,
-    /// Convergence: |Q(tau) - Q_D| [psf].
+    /// Convergence: |Q(tau) - Q_D| \[psf\].
     #[serde(default = "d_tq")]
     pub tol_q_psf: f64,
     /// Convergence: |dQ/dt(tau)| [psf/s].
@@ -128,10 +128,10 @@ pub struct FullSection {
     /// Reference size of the throttle controls (trust region, weighting) [-].
     #[serde(default = "d_sth")]
     pub scale_throttle_control: f64,
-    /// Reference size of the alpha feed-forward [deg].
+    /// Reference size of the alpha feed-forward \[deg\].
     #[serde(default = "d_sal")]
     pub scale_alpha_deg: f64,
-    /// Forward integration gives up beyond this time [s].
+    /// Forward integration gives up beyond this time \[s\].
     #[serde(default = "d_tmax")]
     pub max_time_s: f64,
 }
@@ -407,15 +407,15 @@ pub struct JoinedLegs {
     pub x: Vec<[f64; 9]>,
     /// Commanded throttle control [-].
     pub throttle_command: Vec<f64>,
-    /// Trim elevon [rad].
+    /// Trim elevon \[rad\].
     pub elevon_rad: Vec<f64>,
-    /// Pitch attitude theta = alpha + gamma [rad].
+    /// Pitch attitude theta = alpha + gamma \[rad\].
     pub theta_rad: Vec<f64>,
     /// Pitch rate d theta/dt [rad/s] (central differences).
     pub q_rad_s: Vec<f64>,
-    /// Propellant of each leg [lb].
+    /// Propellant of each leg \[lb\].
     pub leg_propellant_lb: Vec<f64>,
-    /// Time of the leg joints [s].
+    /// Time of the leg joints \[s\].
     pub joints_s: Vec<f64>,
 }
 
@@ -521,12 +521,12 @@ impl JoinedLegs {
         )
     }
 
-    /// Total propellant of the joined legs [lb].
+    /// Total propellant of the joined legs \[lb\].
     pub fn propellant_lb(&self) -> f64 {
         self.leg_propellant_lb.iter().sum()
     }
 
-    /// Duration [s].
+    /// Duration \[s\].
     pub fn duration_s(&self) -> f64 {
         *self.t.last().unwrap_or(&0.0)
     }
@@ -562,7 +562,7 @@ impl JoinedLegs {
 const GUESS_TRACK_W: f64 = 0.3;
 /// Altitude-tracking damping of the guess's flight [-].
 const GUESS_TRACK_ZETA: f64 = 0.8;
-/// Largest alpha correction of the guess's altitude tracking [rad] (5 deg).
+/// Largest alpha correction of the guess's altitude tracking \[rad\] (5 deg).
 const GUESS_TRACK_MAX_RAD: f64 = 5.0 * std::f64::consts::PI / 180.0;
 
 /// The guess's commands at state `x`, from the legs at the same air-relative
@@ -665,7 +665,7 @@ pub struct FullSetup {
     pub guess: Guess,
     /// Solver options.
     pub options: SolverOptions,
-    /// Wall time of the legs' solves [s].
+    /// Wall time of the legs' solves \[s\].
     pub legs_wall_s: f64,
 }
 
@@ -829,35 +829,35 @@ pub struct FullSummary {
     pub converged: bool,
     /// Accepted iterations.
     pub iterations: usize,
-    /// Wall time of the full solve [s] (the legs' solves not included).
+    /// Wall time of the full solve \[s\] (the legs' solves not included).
     pub wall_s: f64,
-    /// Wall time of the legs' solves [s].
+    /// Wall time of the legs' solves \[s\].
     pub legs_wall_s: f64,
-    /// Total cost J [lb].
+    /// Total cost J \[lb\].
     pub cost_lb: f64,
-    /// Propellant [lb].
+    /// Propellant \[lb\].
     pub propellant_lb: f64,
-    /// Propellant of the legs' guess replayed through the 9-state model [lb].
+    /// Propellant of the legs' guess replayed through the 9-state model \[lb\].
     pub guess_propellant_lb: f64,
-    /// Sum of the legs' propellant [lb].
+    /// Sum of the legs' propellant \[lb\].
     pub legs_sum_propellant_lb: f64,
-    /// Each leg's propellant [lb].
+    /// Each leg's propellant \[lb\].
     pub legs_propellant_lb: Vec<f64>,
-    /// Final time [s].
+    /// Final time \[s\].
     pub final_time_s: f64,
     /// Final state (name, value), units in the names.
     pub final_state: Vec<(&'static str, f64)>,
     /// Terminal constraints (name, value).
     pub terminal: Vec<(String, f64)>,
-    /// Switch times [s] (none for the legs-1-2 target).
+    /// Switch times \[s\] (none for the legs-1-2 target).
     pub switch_times_s: Vec<f64>,
-    /// Largest Q [psf].
+    /// Largest Q \[psf\].
     pub q_max_psf: f64,
     /// Share of the time with |Q - Q_D| <= 5 psf.
     pub q_within_5psf_fraction: f64,
-    /// Elevon range [deg].
+    /// Elevon range \[deg\].
     pub elevon_range_deg: [f64; 2],
-    /// Alpha range [deg].
+    /// Alpha range \[deg\].
     pub alpha_range_deg: [f64; 2],
     /// Largest |pitch rate| [deg/s].
     pub pitch_rate_max_deg_s: f64,

@@ -36,7 +36,7 @@ impl Schedule {
 /// What the schedule is a function of.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Against {
-    /// Time from the leg start [s].
+    /// Time from the leg start \[s\].
     Time,
     /// Mach number.
     Mach,
@@ -47,18 +47,18 @@ pub enum Against {
 pub struct GuessSchedule {
     /// Schedule variable.
     pub against: Against,
-    /// Angle of attack [rad].
+    /// Angle of attack \[rad\].
     pub alpha_rad: Schedule,
     /// Equivalence ratio [-].
     pub phi: Schedule,
-    /// Optional dynamic-pressure profile [psf] on the same breakpoints: when
+    /// Optional dynamic-pressure profile \[psf\] on the same breakpoints: when
     /// given, alpha is not taken from its schedule but set by a simple
     /// tracking law (altitude command where Q(h, V) equals the profile, a
     /// flight-path-angle command toward it with time constant
     /// `track_time_constant_s`, and the alpha that gives the needed normal
     /// force), with the alpha schedule as the upper limit.
     pub q_track_psf: Option<Schedule>,
-    /// Time constant of the tracking law [s].
+    /// Time constant of the tracking law \[s\].
     pub track_time_constant_s: f64,
 }
 
@@ -72,13 +72,13 @@ pub enum GuessError {
     Unreachable {
         /// Target [ft/s].
         v_target: f64,
-        /// Time limit [s].
+        /// Time limit \[s\].
         t_max: f64,
         /// Speed reached [ft/s].
         v: f64,
-        /// Altitude [ft].
+        /// Altitude \[ft\].
         h: f64,
-        /// Time [s].
+        /// Time \[s\].
         t: f64,
     },
 }

@@ -36,7 +36,7 @@
 //!   the radius is the orbit's, the radial velocity is zero (v3 is also the
 //!   inertial radial velocity: omega x R is horizontal), so the inertial
 //!   velocity is horizontal with the circular speed at r_targ;
-//! * cost `phi_3 = (m(tau_2) - m(tau_3)) g0` [lb] (Eq V.105) plus the
+//! * cost `phi_3 = (m(tau_2) - m(tau_3)) g0` \[lb\] (Eq V.105) plus the
 //!   one-sided dynamic-pressure penalty `K_Q3 (Q - Q_D)^2 u0[Q - Q_D]` (Eq
 //!   V.108, the solver's inequality penalty with its gain schedule), the
 //!   equivalence-ratio bound `Phi_a <= phi_max` (phases 0-1), the alpha
@@ -101,7 +101,7 @@ pub const NS: usize = 2;
 /// Scale of the equivalence-ratio penalty `c = (Phi_a - phi_max)/PHI_PEN_SCALE` (as legs 1-2).
 const PHI_PEN_SCALE: f64 = 0.01;
 /// Scale of the alpha-ceiling penalty `c = (alpha - alpha_max)/ALPHA_CEIL_SCALE_RAD * Q/Q_D`
-/// [rad] (1 deg; measured on data/cases/leg3-explicit.toml, docs/LEGS.md "Leg 3": with the
+/// \[rad\] (1 deg; measured on data/cases/leg3-explicit.toml, docs/LEGS.md "Leg 3": with the
 /// floor's 0.1 deg the descent stops short of the terminal targets, with 0.25-0.5 deg it ends
 /// at a larger optimality measure).
 pub const ALPHA_CEIL_SCALE_RAD: f64 = std::f64::consts::PI / 180.0;
@@ -111,14 +111,14 @@ pub const ALPHA_CEIL_SCALE_RAD: f64 = std::f64::consts::PI / 180.0;
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Leg3Section {
-    /// Target circular-orbit altitude above `orbit_reference_radius_ft` [nmi].
+    /// Target circular-orbit altitude above `orbit_reference_radius_ft` \[nmi\].
     #[serde(default = "d_orbit_nm")]
     pub orbit_altitude_nmi: f64,
-    /// Radius the orbit altitude is measured from [ft] (default the WGS-84
+    /// Radius the orbit altitude is measured from \[ft\] (default the WGS-84
     /// equatorial radius, 20,925,646.3 ft): `r_targ = this + altitude`.
     #[serde(default = "d_orbit_ref")]
     pub orbit_reference_radius_ft: f64,
-    /// Q_D of the one-sided penalty (Eq V.108) [psf].
+    /// Q_D of the one-sided penalty (Eq V.108) \[psf\].
     #[serde(default = "d_q")]
     pub q_limit_psf: f64,
     /// Initial gain K_Q3 of Eq V.108 [lb/(psf^2 s)] (also the gain of the
@@ -132,16 +132,16 @@ pub struct Leg3Section {
     /// Largest penalty gain [lb/(psf^2 s)].
     #[serde(default = "d_pmax")]
     pub penalty_max_lb_per_psf2_s: f64,
-    /// Allowed excess of Q over Q_D at convergence [psf].
+    /// Allowed excess of Q over Q_D at convergence \[psf\].
     #[serde(default = "d_qtol")]
     pub q_excess_tol_psf: f64,
     /// Command-smoothing weight K_s [lb/s] (as legs 1-2).
     #[serde(default = "d_ks")]
     pub smoothing_lb_s: f64,
-    /// Commanded -> flown alpha and throttle lag [s] (as legs 1-2).
+    /// Commanded -> flown alpha and throttle lag \[s\] (as legs 1-2).
     #[serde(default = "d_lag")]
     pub lag_s: f64,
-    /// Ceiling on the flown alpha [deg] (default 12, the top of the aero
+    /// Ceiling on the flown alpha \[deg\] (default 12, the top of the aero
     /// tables): the one-sided penalty `c = (alpha - alpha_max)/1 deg * Q/Q_D`
     /// (the mirror of legs 1-2's alpha floor, weighted by the dynamic
     /// pressure, as the aero forces the tables extrapolate: it holds alpha in
@@ -152,10 +152,10 @@ pub struct Leg3Section {
     /// Largest equivalence ratio [-]; default the vehicle's `phi_max`.
     #[serde(default)]
     pub phi_max: Option<f64>,
-    /// Guess: rocket ignition time t_ign from the leg start [s].
+    /// Guess: rocket ignition time t_ign from the leg start \[s\].
     #[serde(default = "d_ign")]
     pub guess_rocket_ignition_s: f64,
-    /// Guess: air-breathing shutdown time t_off from the leg start [s] (>= ignition).
+    /// Guess: air-breathing shutdown time t_off from the leg start \[s\] (>= ignition).
     #[serde(default = "d_off")]
     pub guess_airbreathing_shutdown_s: f64,
     /// Guess: air-breathing equivalence ratio until shutdown [-].
@@ -171,21 +171,21 @@ pub struct Leg3Section {
     #[serde(default = "d_law")]
     pub guess_law: String,
     /// Guess (`tangent`): first initial thrust pitch above the local
-    /// horizontal of the shooting [deg].
+    /// horizontal of the shooting \[deg\].
     #[serde(default = "d_pitch")]
     pub guess_pitch_deg: f64,
     /// Guess (`tangent`): Newton iterations of the shooting [-].
     #[serde(default = "d_shoot")]
     pub guess_shooting_iterations: usize,
-    /// Guess: largest commanded alpha of the guidance law [deg] (default 12,
+    /// Guess: largest commanded alpha of the guidance law \[deg\] (default 12,
     /// `alpha_max_deg`'s: a guess above the ceiling in dense air starts the
     /// descent on a stiff penalty and ends it on a worse, less optimal iterate).
     #[serde(default = "d_amax")]
     pub guess_alpha_max_deg: f64,
-    /// Guess: smallest commanded alpha of the guidance law [deg].
+    /// Guess: smallest commanded alpha of the guidance law \[deg\].
     #[serde(default = "d_amin")]
     pub guess_alpha_min_deg: f64,
-    /// Guess: shortest time-to-go the guidance law uses [s].
+    /// Guess: shortest time-to-go the guidance law uses \[s\].
     #[serde(default = "d_tgo")]
     pub guess_min_time_to_go_s: f64,
     /// Guess: factor on the rocket-equation time-to-go of the vertical
@@ -195,13 +195,13 @@ pub struct Leg3Section {
     /// Control intervals over the guess's duration [-].
     #[serde(default = "d_int")]
     pub intervals: usize,
-    /// RK4 step (rk4_discrete, the exact discrete adjoint) [s].
+    /// RK4 step (rk4_discrete, the exact discrete adjoint) \[s\].
     #[serde(default = "d_step")]
     pub max_step_s: f64,
     /// Iteration limit [-].
     #[serde(default = "d_iter")]
     pub max_iterations: usize,
-    /// Convergence: |r(tau) - r_targ| [ft].
+    /// Convergence: |r(tau) - r_targ| \[ft\].
     #[serde(default = "d_tol_r")]
     pub tol_radius_ft: f64,
     /// Convergence: |v3(tau)| [ft/s].
@@ -229,16 +229,16 @@ pub struct Leg3Section {
     /// steepest-descent weighting U and the trust radius, Eq V.49).
     #[serde(default = "d_sc_ua")]
     pub scale_throttle_control: f64,
-    /// Reference size of the alpha command [deg] (as above).
+    /// Reference size of the alpha command \[deg\] (as above).
     #[serde(default = "d_sc_alpha")]
     pub scale_alpha_deg: f64,
     /// Reference size of the rocket throttle control `u_R` [-] (as above).
     #[serde(default = "d_sc_ur")]
     pub scale_rocket_throttle_control: f64,
-    /// Switch-time reference magnitude (trust region and V weighting) [s].
+    /// Switch-time reference magnitude (trust region and V weighting) \[s\].
     #[serde(default = "d_ts_ref")]
     pub switch_time_ref_s: f64,
-    /// Forward integration gives up beyond this leg time [s].
+    /// Forward integration gives up beyond this leg time \[s\].
     #[serde(default = "d_tmax")]
     pub max_time_s: f64,
 }
@@ -487,7 +487,7 @@ impl Leg3Section {
         Ok(())
     }
 
-    /// Target orbit radius r_targ [ft].
+    /// Target orbit radius r_targ \[ft\].
     pub fn r_target_ft(&self) -> f64 {
         self.orbit_reference_radius_ft + self.orbit_altitude_nmi * FT_PER_NMI
     }
@@ -506,15 +506,15 @@ pub enum Leg3Error {
     Unreachable {
         /// Circular speed [ft/s].
         v_circ: f64,
-        /// Time limit [s].
+        /// Time limit \[s\].
         t_max: f64,
         /// Inertial horizontal speed reached [ft/s].
         v: f64,
-        /// Altitude [ft].
+        /// Altitude \[ft\].
         h: f64,
-        /// Mass [lb].
+        /// Mass \[lb\].
         m_lb: f64,
-        /// Time [s].
+        /// Time \[s\].
         t: f64,
     },
     /// Solver failure without a usable iterate.
@@ -531,32 +531,32 @@ pub struct Leg3Problem {
     ctx: RefCell<EvalContext>,
     /// Initial state (9).
     pub x0: [f64; N],
-    /// Target radius r_targ [ft].
+    /// Target radius r_targ \[ft\].
     pub r_target_ft: f64,
     /// Circular speed at r_targ, `sqrt(mu / r_targ)` [ft/s].
     pub v_circ_ft_s: f64,
-    /// Q_D [psf].
+    /// Q_D \[psf\].
     pub q_limit_psf: f64,
     /// Smoothing weight K_s [lb/s].
     pub k_s: f64,
-    /// Command lag T [s].
+    /// Command lag T \[s\].
     pub lag_s: f64,
     /// Largest equivalence ratio [-].
     pub phi_max: f64,
-    /// Ceiling on the flown alpha [rad] (the third inequality, weighted by Q/Q_D).
+    /// Ceiling on the flown alpha \[rad\] (the third inequality, weighted by Q/Q_D).
     pub alpha_max_rad: f64,
-    /// Forward-integration limit [s].
+    /// Forward-integration limit \[s\].
     pub max_time_s: f64,
     /// Constraint tolerances (ft, ft/s), used as the solver's constraint
     /// scales (a Cell: the continuation stage loosens them).
     tol: std::cell::Cell<[f64; 2]>,
-    /// Switch-time reference magnitude [s].
+    /// Switch-time reference magnitude \[s\].
     pub switch_time_ref_s: f64,
     /// Reference sizes of the controls `(u_a,c [-], alpha_c [rad], u_R [-])`.
     pub control_scales: [f64; M],
-    /// Reference cost [lb].
+    /// Reference cost \[lb\].
     pub cost_ref_lb: f64,
-    /// Reference duration [s].
+    /// Reference duration \[s\].
     pub time_ref_s: f64,
     /// The rocket ignition pinned at the leg start (the active bound
     /// `t_ign >= 0`): the problem then has one switch time, the air-breathing
@@ -673,7 +673,7 @@ impl Leg3Problem {
         &self.models[self.engine_phase(phase)]
     }
 
-    /// Q [psf] and dQ/dx (9).
+    /// Q \[psf\] and dQ/dx (9).
     pub fn q_and_grad(&self, x: &[f64]) -> (f64, [f64; N]) {
         let o = &self.models[0].options;
         let at = o.atmosphere.eval(x[0] - o.planet.r_ref_ft);
@@ -706,7 +706,7 @@ impl Leg3Problem {
         (x[3] * x[3] + x[4] * x[4] + x[5] * x[5]).sqrt() / at.speed_of_sound_ft_s
     }
 
-    /// Propellant used since the leg start [lb].
+    /// Propellant used since the leg start \[lb\].
     pub fn propellant_lb(&self, x: &[f64]) -> f64 {
         (self.x0[6] - x[6]) * G0_FT_S2
     }
@@ -950,13 +950,13 @@ struct Flight {
     hist: Vec<[f64; M]>,
     /// State at the cutoff.
     x: [f64; N],
-    /// Time of the cutoff [s].
+    /// Time of the cutoff \[s\].
     t: f64,
-    /// Largest |latitude| on the way [rad].
+    /// Largest |latitude| on the way \[rad\].
     max_abs_lat: f64,
 }
 
-/// RK4 step of the guess flights [s].
+/// RK4 step of the guess flights \[s\].
 const GUESS_DT: f64 = 0.5;
 
 fn fly(
@@ -1114,9 +1114,9 @@ fn tangent_flight(p: &Leg3Problem, s: &Leg3Section) -> Result<(Flight, [f64; 2])
 /// leg's own phased dynamics with the guess switch times, to the cutoff; the
 /// command history becomes the solver's `intervals` control nodes.
 ///
-/// * `tangent` (default): [`tangent_law`], its initial pitch and zero-pitch
-///   time shot to the orbit conditions ([`tangent_flight`]);
-/// * `vertical`: the linear-acceleration vertical guidance ([`guidance`]).
+/// * `tangent` (default): `tangent_law`, its initial pitch and zero-pitch
+///   time shot to the orbit conditions (`tangent_flight`);
+/// * `vertical`: the linear-acceleration vertical guidance (`guidance`).
 pub fn build_guess(p: &Leg3Problem, s: &Leg3Section) -> Result<Guess, Leg3Error> {
     let f = if s.guess_law == "vertical" {
         fly(p, s, &mut |_t, x| guidance(p, s, x))?
@@ -1208,7 +1208,7 @@ pub fn pole_clearance(p: &Leg3Problem, x: &[f64]) -> (f64, bool) {
     (rad_to_deg(cos_i.acos()), a * x[2].signum() > 0.0)
 }
 
-/// Highest latitude [deg] the guess path may reach: above, [`build_guess`]
+/// Highest latitude \[deg\] the guess path may reach: above, [`build_guess`]
 /// (and so [`setup`]) refuses the start ([`pole_clearance`] gives the apex
 /// of the whole great circle).
 pub const APEX_LATITUDE_MAX_DEG: f64 = 89.0;
@@ -1349,13 +1349,13 @@ pub struct Leg3Summary {
     pub converged: bool,
     /// Accepted iterations.
     pub iterations: usize,
-    /// Wall time of the solve [s].
+    /// Wall time of the solve \[s\].
     pub wall_s: f64,
-    /// Total cost J [lb] (propellant + penalties + smoothing).
+    /// Total cost J \[lb\] (propellant + penalties + smoothing).
     pub cost_lb: f64,
-    /// Propellant used on the leg [lb].
+    /// Propellant used on the leg \[lb\].
     pub propellant_lb: f64,
-    /// Leg duration [s].
+    /// Leg duration \[s\].
     pub final_time_s: f64,
     /// Final state: (name, value), units in the names.
     pub final_state: Vec<(&'static str, f64)>,
@@ -1367,7 +1367,7 @@ pub struct Leg3Summary {
     pub inertial_speed_ft_s: f64,
     /// Circular speed at r_targ [ft/s].
     pub circular_speed_ft_s: f64,
-    /// Largest Q on the leg's grid [psf].
+    /// Largest Q on the leg's grid \[psf\].
     pub q_max_psf: f64,
     /// Share of the leg's time with |Q - Q_D| <= 5 psf.
     pub q_within_5psf_fraction: f64,

@@ -94,23 +94,23 @@ pub struct LegSummary {
     pub converged: bool,
     /// Accepted iterations.
     pub iterations: usize,
-    /// Wall time of this leg's solve [s].
+    /// Wall time of this leg's solve \[s\].
     pub wall_s: f64,
-    /// Total cost J [lb] (propellant + penalties + smoothing).
+    /// Total cost J \[lb\] (propellant + penalties + smoothing).
     pub cost_lb: f64,
-    /// Propellant used on the leg [lb].
+    /// Propellant used on the leg \[lb\].
     pub propellant_lb: f64,
-    /// Leg duration [s].
+    /// Leg duration \[s\].
     pub final_time_s: f64,
     /// Final state: (name, value), units in the names.
     pub final_state: Vec<(&'static str, f64)>,
     /// Terminal constraints (name, value).
     pub terminal: Vec<(String, f64)>,
-    /// Largest Q on the leg's grid [psf].
+    /// Largest Q on the leg's grid \[psf\].
     pub q_max_psf: f64,
     /// Share of the leg's time with |Q - Q_D| <= 5 psf.
     pub q_within_5psf_fraction: f64,
-    /// Lowest altitude on the leg's grid [ft] (no ground constraint is imposed).
+    /// Lowest altitude on the leg's grid \[ft\] (no ground constraint is imposed).
     pub altitude_min_ft: f64,
     /// Optimality measure (relative to the cost scale).
     pub optimality: f64,

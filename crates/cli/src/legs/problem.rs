@@ -20,7 +20,7 @@
 //! tables need (alpha chatter at table kinks).
 //!
 //! # Costs
-//! * `phi = (m0 - m(tau)) g0` [lb] (Eqs V.103-V.104);
+//! * `phi = (m0 - m(tau)) g0` \[lb\] (Eqs V.103-V.104);
 //! * leg 1: the one-sided penalty `K (Q - Q_D)^2 u0[Q - Q_D]` (Eq V.106) is
 //!   the solver's inequality penalty on `c = (Q - Q_D)/1 psf` with its gain
 //!   schedule; leg 2: `L_2 = K_Q (Q - Q_D)^2` (Eq V.107) as running cost;
@@ -47,17 +47,17 @@ use hsv_tpbvp::{Problem, Scales};
 pub const N: usize = 9;
 /// Number of controls (commanded u_a, commanded alpha).
 pub const M: usize = 2;
-/// Reference alpha for the smoothing cost [rad] (1 deg).
+/// Reference alpha for the smoothing cost \[rad\] (1 deg).
 pub const ALPHA_REF_RAD: f64 = std::f64::consts::PI / 180.0;
 /// Reference throttle control for the smoothing cost [-].
 pub const UA_REF: f64 = 0.1;
-/// Scale of the leg-1 ground penalty `c = (r_ref - r)/GROUND_PEN_SCALE_FT` [ft]
+/// Scale of the leg-1 ground penalty `c = (r_ref - r)/GROUND_PEN_SCALE_FT` \[ft\]
 /// (altitude above the runway level).
 pub const GROUND_PEN_SCALE_FT: f64 = 1.0;
 /// Scale of the equivalence-ratio penalty `c = (Phi_a - Phi_max)/PHI_PEN_SCALE`.
 pub const PHI_PEN_SCALE: f64 = 0.01;
 /// Scale of the angle-of-attack floor penalty `c = (alpha_min - alpha)/ALPHA_PEN_SCALE_RAD`
-/// [rad] (0.1 deg: with the penalty tolerance of 1-2 units alpha stays within
+/// \[rad\] (0.1 deg: with the penalty tolerance of 1-2 units alpha stays within
 /// 0.1-0.2 deg of the aero data's lowest alpha).
 pub const ALPHA_PEN_SCALE_RAD: f64 = 0.1 * std::f64::consts::PI / 180.0;
 
@@ -87,23 +87,23 @@ pub struct LegProblem {
     pub x0: [f64; N],
     /// Cutoff air-relative speed [ft/s].
     pub v_target_ft_s: f64,
-    /// Q_D [psf].
+    /// Q_D \[psf\].
     pub q_d_psf: f64,
     /// Leg-2 running-cost gain K_Q [lb/(psf^2 s)].
     pub k_q: f64,
     /// Smoothing weight K_s [lb/s].
     pub k_s: f64,
-    /// Control lag T [s].
+    /// Control lag T \[s\].
     pub lag_s: f64,
     /// Largest equivalence ratio.
     pub phi_max: f64,
-    /// Forward-integration time limit [s].
+    /// Forward-integration time limit \[s\].
     pub max_time_s: f64,
     /// Constraint tolerances used as reference scales: (psf, psf/s).
     pub tol: [f64; 2],
-    /// Reference cost [lb].
+    /// Reference cost \[lb\].
     pub cost_ref_lb: f64,
-    /// Reference duration [s].
+    /// Reference duration \[s\].
     pub time_ref_s: f64,
     /// Dynamic-pressure hold feedback gains `(k_p [rad/psf], k_d [rad/(psf/s)])`
     /// (zero: off). See [`LegProblem::q_hold`].
@@ -111,7 +111,7 @@ pub struct LegProblem {
     /// Reference sizes of the controls `(u_a [-], alpha [rad])` for the
     /// solver's weighting and trust radius.
     pub control_scales: [f64; 2],
-    /// Lowest flown angle of attack [rad] (penalised below; `None`: no floor).
+    /// Lowest flown angle of attack \[rad\] (penalised below; `None`: no floor).
     /// Defaults to none; the configs set the aero data's lowest alpha.
     pub alpha_min_rad: Option<f64>,
 }
@@ -165,7 +165,7 @@ impl LegProblem {
         self.q_hold != [0.0, 0.0]
     }
 
-    /// The Q-hold feedback term of the alpha command [rad]:
+    /// The Q-hold feedback term of the alpha command \[rad\]:
     /// `g(x) = k_p (Q - Q_D) + k_d dQ/dt`, from the rates `f7` of the 7-state
     /// model at `x` (so no extra model evaluation).
     ///
@@ -213,7 +213,7 @@ impl LegProblem {
         alpha_c - self.q_hold(x, &f7)
     }
 
-    /// The alpha command `u_alpha + g(x)` [rad] at a state and solver control.
+    /// The alpha command `u_alpha + g(x)` \[rad\] at a state and solver control.
     pub fn alpha_command(&self, x: &[f64], u: &[f64]) -> f64 {
         if !self.q_hold_on() {
             return u[1];
@@ -230,7 +230,7 @@ impl LegProblem {
         )
     }
 
-    /// Q [psf] and dQ/dx (9) at an augmented state.
+    /// Q \[psf\] and dQ/dx (9) at an augmented state.
     pub fn q_and_grad(&self, x: &[f64]) -> (f64, [f64; N]) {
         let o = &self.model.options;
         let at = o.atmosphere.eval(x[0] - o.planet.r_ref_ft);
@@ -263,7 +263,7 @@ impl LegProblem {
         (x[3] * x[3] + x[4] * x[4] + x[5] * x[5]).sqrt() / at.speed_of_sound_ft_s
     }
 
-    /// Propellant used since the leg start [lb].
+    /// Propellant used since the leg start \[lb\].
     pub fn propellant_lb(&self, x: &[f64]) -> f64 {
         (self.x0[6] - x[6]) * G0_FT_S2
     }

@@ -31,9 +31,9 @@ pub use smooth::Smooth;
 pub use table1km::Table1km;
 pub use us76::{LAYER_BOUNDARIES_GEOPOTENTIAL_M, Us76, geometric_from_geopotential_m};
 
-/// Lowest geometric altitude covered by the models [ft] (the Standard starts at -5 km).
+/// Lowest geometric altitude covered by the models \[ft\] (the Standard starts at -5 km).
 pub const H_MIN_FT: f64 = -5000.0 / crate::units::M_PER_FT;
-/// Highest geometric altitude covered by the models [ft] (1000 km).
+/// Highest geometric altitude covered by the models \[ft\] (1000 km).
 pub const H_MAX_FT: f64 = 1.0e6 / crate::units::M_PER_FT;
 
 /// Atmospheric properties at one geometric altitude, US customary units.
@@ -41,7 +41,7 @@ pub const H_MAX_FT: f64 = 1.0e6 / crate::units::M_PER_FT;
 pub struct AtmosphereState {
     /// Kinetic temperature [deg R].
     pub temperature_r: f64,
-    /// Pressure [psf].
+    /// Pressure \[psf\].
     pub pressure_psf: f64,
     /// Density [slug/ft^3].
     pub density_slug_ft3: f64,
@@ -156,7 +156,7 @@ impl Atmosphere {
             Self::Smooth(_) => AtmosphereKind::Smooth,
         }
     }
-    /// Properties and derivatives at geometric altitude `h_ft` [ft].
+    /// Properties and derivatives at geometric altitude `h_ft` \[ft\].
     #[inline]
     pub fn eval(&self, h_ft: f64) -> AtmosphereState {
         match self {

@@ -18,8 +18,8 @@ const DZ2: f64 = 5_000.0;
 const N1: usize = 540; // intervals below ZB
 const N2: usize = 174; // intervals above ZB (to 1000 km)
 
-/// Per interval, for ln p [psf], a [ft/s], T [R]: c0 + c1 t + c2 t^2 + c3 t^3 with
-/// t = h - h_i [ft].
+/// Per interval, for ln p \[psf\], a [ft/s], T [R]: c0 + c1 t + c2 t^2 + c3 t^3 with
+/// t = h - h_i \[ft\].
 #[derive(Clone, Copy, Default)]
 struct Cell {
     z: f64,
@@ -120,7 +120,7 @@ impl Default for Smooth {
     }
 }
 
-/// Knot altitudes [m] of the smooth model (for continuity tests and plots).
+/// Knot altitudes \[m\] of the smooth model (for continuity tests and plots).
 pub fn knots_m() -> Vec<f64> {
     let s = spline();
     s.cells
@@ -137,12 +137,12 @@ impl Smooth {
         Self { _private: () }
     }
 
-    /// Knot altitudes [m].
+    /// Knot altitudes \[m\].
     pub fn knots_m(&self) -> Vec<f64> {
         knots_m()
     }
 
-    /// Properties at geometric altitude `h_ft` [ft].
+    /// Properties at geometric altitude `h_ft` \[ft\].
     #[inline]
     pub fn eval(&self, h_ft: f64) -> AtmosphereState {
         const H0: f64 = Z0 / M_PER_FT;

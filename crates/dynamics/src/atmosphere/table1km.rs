@@ -59,7 +59,7 @@ impl Table1km {
         let _ = nodes();
         Self { _private: () }
     }
-    /// Properties at geometric altitude `h_ft` [ft].
+    /// Properties at geometric altitude `h_ft` \[ft\].
     #[inline]
     pub fn eval(&self, h_ft: f64) -> AtmosphereState {
         let nd = nodes();

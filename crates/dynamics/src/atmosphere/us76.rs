@@ -15,7 +15,7 @@ use crate::units::{KG_M3_PER_SLUG_FT3, M_PER_FT, PA_PER_PSF, R_PER_K};
 
 /// Standard gravity [m/s^2].
 pub(crate) const G0: f64 = 9.806_65;
-/// Effective Earth radius of the geopotential [m].
+/// Effective Earth radius of the geopotential \[m\].
 pub(crate) const R0: f64 = 6_356_766.0;
 /// Universal gas constant of the Standard [J/(kmol K)].
 pub(crate) const RSTAR: f64 = 8_314.32;
@@ -38,12 +38,12 @@ const M_RATIO: [f64; 13] = [
     0.999741, 0.999694, 0.999641, 0.999579,
 ];
 
-/// Geometric altitude [m] of a geopotential altitude [m'].
+/// Geometric altitude \[m\] of a geopotential altitude [m'].
 pub fn geometric_from_geopotential_m(h: f64) -> f64 {
     R0 * h / (R0 - h)
 }
 
-/// One exact evaluation in SI (geometric altitude z [m]).
+/// One exact evaluation in SI (geometric altitude z \[m\]).
 #[derive(Debug, Clone, Copy, Default)]
 pub(crate) struct SiPoint {
     /// Kinetic temperature [K].
@@ -151,7 +151,7 @@ pub(crate) fn lower_si(z: f64) -> SiPoint {
     }
 }
 
-/// Exact evaluation in SI at geometric altitude z [m], -5 to 1000 km (extrapolated outside).
+/// Exact evaluation in SI at geometric altitude z \[m\], -5 to 1000 km (extrapolated outside).
 pub(crate) fn eval_si(z: f64) -> SiPoint {
     // The closed form and the number densities of the Standard differ by 1e-5 at 86 km; the
     // closed form is kept up to 86 km + 1 mm so that 86 km itself evaluates like the tables.
@@ -173,7 +173,7 @@ impl Us76 {
     pub fn new() -> Self {
         Self { _private: () }
     }
-    /// Properties at geometric altitude `h_ft` [ft].
+    /// Properties at geometric altitude `h_ft` \[ft\].
     #[inline]
     pub fn eval(&self, h_ft: f64) -> AtmosphereState {
         let out = !(H_MIN_FT..=H_MAX_FT).contains(&h_ft);

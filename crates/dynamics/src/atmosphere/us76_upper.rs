@@ -29,7 +29,7 @@ const ALPHA: [f64; 6] = [0.0, 0.0, 0.0, 0.0, -0.40, -0.25];
 /// Molecular-diffusion coefficients a_i [1/(m s)] and exponents b_i, for O, O2, Ar, He, H.
 const DIFF_A: [f64; 5] = [6.986e20, 4.863e20, 4.487e20, 1.700e21, 3.305e21];
 const DIFF_B: [f64; 5] = [0.750, 0.750, 0.870, 0.691, 0.500];
-/// Vertical-flux coefficients Q_i [1/m^3], U_i [m], W_i [1/m^3] for O, O2, Ar, He.
+/// Vertical-flux coefficients Q_i [1/m^3], U_i \[m\], W_i [1/m^3] for O, O2, Ar, He.
 const FLUX_Q: [f64; 4] = [-5.809_644e-13, 1.366_212e-13, 9.434_079e-14, -2.457_369e-13];
 const FLUX_U: [f64; 4] = [56_903.11, 86_000.0, 86_000.0, 86_000.0];
 const FLUX_W: [f64; 4] = [2.706_240e-14, 8.333_333e-14, 8.333_333e-14, 6.666_667e-13];
@@ -299,7 +299,7 @@ fn hermite(v: [f64; 2], s: [f64; 2], h: f64, t: f64) -> (f64, f64, f64) {
     (y, d1, d2)
 }
 
-/// Evaluate above 86 km geometric (z [m]); beyond 1000 km ln p and ln rho are extended
+/// Evaluate above 86 km geometric (z \[m\]); beyond 1000 km ln p and ln rho are extended
 /// linearly and T is held.
 pub(crate) fn eval_si(z: f64) -> SiPoint {
     let tab = table();

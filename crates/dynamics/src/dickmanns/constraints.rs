@@ -41,7 +41,7 @@ pub enum Constraint {
     Heating(Heating),
     /// Normal acceleration due to lift at most `n_max` g (Eqs 86-90).
     NormalAcceleration {
-        /// Largest load factor [g].
+        /// Largest load factor \[g\].
         n_max: f64,
         /// g0 [ft/s^2].
         g0_ft_s2: f64,

@@ -7,11 +7,11 @@
 //!
 //! # States, controls (seed Eqs 9-15)
 //! `x = (U, chi_i, r, r_dot, Lambda, m, theta)` ([`State`] indices in [`ix`]): horizontal
-//! inertial speed U [ft/s], inertial azimuth chi_i from north over east [rad], radius r [ft],
-//! radial rate r_dot [ft/s], geocentric latitude Lambda [rad], mass m [slug], planet-fixed
-//! longitude theta [rad]. `u = (C_L, mu, sigma, epsilon, b)` ([`Control`], indices in [`iu`]):
-//! lift coefficient, aerodynamic bank angle [rad], thrust angle in the vertical plane through U
-//! (positive up) [rad], thrust angle out of it (positive towards increasing chi_i) [rad], mass
+//! inertial speed U [ft/s], inertial azimuth chi_i from north over east \[rad\], radius r \[ft\],
+//! radial rate r_dot [ft/s], geocentric latitude Lambda \[rad\], mass m \[slug\], planet-fixed
+//! longitude theta \[rad\]. `u = (C_L, mu, sigma, epsilon, b)` ([`Control`], indices in [`iu`]):
+//! lift coefficient, aerodynamic bank angle \[rad\], thrust angle in the vertical plane through U
+//! (positive up) \[rad\], thrust angle out of it (positive towards increasing chi_i) \[rad\], mass
 //! flow [slug/s].
 //!
 //! # The state equations (derivation of what the OCR lost)
@@ -146,17 +146,17 @@ pub type Control = nalgebra::SVector<f64, NU>;
 pub mod ix {
     /// Horizontal inertial speed U [ft/s].
     pub const U: usize = 0;
-    /// Inertial azimuth chi_i [rad].
+    /// Inertial azimuth chi_i \[rad\].
     pub const CHI: usize = 1;
-    /// Radius r [ft].
+    /// Radius r \[ft\].
     pub const R: usize = 2;
     /// Radial rate r_dot [ft/s].
     pub const RDOT: usize = 3;
-    /// Geocentric latitude Lambda [rad].
+    /// Geocentric latitude Lambda \[rad\].
     pub const LAT: usize = 4;
-    /// Mass m [slug].
+    /// Mass m \[slug\].
     pub const M: usize = 5;
-    /// Planet-fixed longitude theta [rad].
+    /// Planet-fixed longitude theta \[rad\].
     pub const LON: usize = 6;
 }
 
@@ -164,11 +164,11 @@ pub mod ix {
 pub mod iu {
     /// Lift coefficient C_L [-].
     pub const CL: usize = 0;
-    /// Bank angle mu [rad].
+    /// Bank angle mu \[rad\].
     pub const MU: usize = 1;
-    /// Thrust angle in the vertical plane sigma [rad].
+    /// Thrust angle in the vertical plane sigma \[rad\].
     pub const SIGMA: usize = 2;
-    /// Thrust angle out of the vertical plane epsilon [rad].
+    /// Thrust angle out of the vertical plane epsilon \[rad\].
     pub const EPS: usize = 3;
     /// Mass flow b [slug/s].
     pub const B: usize = 4;

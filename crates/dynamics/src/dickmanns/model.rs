@@ -262,7 +262,7 @@ pub struct Wind {
 }
 
 impl Wind {
-    /// Cubic-Hermite wind tables over altitude [ft], clamped outside.
+    /// Cubic-Hermite wind tables over altitude \[ft\], clamped outside.
     pub fn new(
         alt_ft: Vec<f64>,
         ns_ft_s: Vec<f64>,
@@ -315,7 +315,7 @@ pub enum AirModel {
     Exponential {
         /// Sea-level density [slug/ft^3].
         rho0_slug_ft3: f64,
-        /// Scale height [ft].
+        /// Scale height \[ft\].
         scale_height_ft: f64,
         /// Speed of sound [ft/s] (for Mach).
         speed_of_sound_ft_s: f64,
@@ -323,7 +323,7 @@ pub enum AirModel {
 }
 
 impl AirModel {
-    /// `(rho, rho_h, rho_hh, a, a_h)` at geometric altitude h [ft].
+    /// `(rho, rho_h, rho_hh, a, a_h)` at geometric altitude h \[ft\].
     #[inline]
     pub fn eval(&self, h: f64) -> [f64; 5] {
         match self {
@@ -353,7 +353,7 @@ impl AirModel {
 /// The planet's shape: `h = r - R_0 + a_2 Lambda^2 + a_3 |Lambda|^3` (Eq 18).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Shape {
-    /// Equivalent spherical radius R_0 [ft].
+    /// Equivalent spherical radius R_0 \[ft\].
     pub r0_ft: f64,
     /// a_2 [ft/rad^2].
     pub a2_ft: f64,
@@ -437,7 +437,7 @@ pub struct Dickmanns {
     pub mu_ft3_s2: f64,
     /// J2 [-] (used when [`Switches::j2`]); the vertical gravity uses J = 1.5 J2.
     pub j2: f64,
-    /// Radius the J2 refers to [ft].
+    /// Radius the J2 refers to \[ft\].
     pub r_j2_ft: f64,
     /// Rotation rate [rad/s] (used when [`Switches::rotation`]).
     pub omega_rad_s: f64,
@@ -704,7 +704,7 @@ impl Dickmanns {
         (rho > 0.0).then(|| vi.parameter(rho, vel, a))
     }
 
-    /// Ambient pressure `p_a = rho a^2 / 1.4` [psf] (0 with the atmosphere off).
+    /// Ambient pressure `p_a = rho a^2 / 1.4` \[psf\] (0 with the atmosphere off).
     pub fn ambient_pressure(&self, x: &State) -> f64 {
         self.pressure(x).0
     }

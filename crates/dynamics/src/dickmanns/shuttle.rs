@@ -106,15 +106,15 @@ struct ExpectedT {
 /// One end of the trajectory in Betts' variables.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BettsEnd {
-    /// Altitude [ft].
+    /// Altitude \[ft\].
     pub h_ft: f64,
-    /// Latitude [deg].
+    /// Latitude \[deg\].
     pub theta_deg: f64,
     /// Speed [ft/s].
     pub v_ft_s: f64,
-    /// Flight-path angle [deg].
+    /// Flight-path angle \[deg\].
     pub gamma_deg: f64,
-    /// Azimuth [deg].
+    /// Azimuth \[deg\].
     pub psi_deg: f64,
 }
 
@@ -123,13 +123,13 @@ pub struct BettsEnd {
 pub struct BettsShuttle {
     /// The model (spherical, non-rotating, calm, unpowered, exponential atmosphere).
     pub model: Dickmanns,
-    /// Vehicle mass [slug].
+    /// Vehicle mass \[slug\].
     pub mass_slug: f64,
     /// C_L = a0 + a1 alpha_deg.
     pub cl_alpha: [f64; 2],
-    /// alpha bounds [deg].
+    /// alpha bounds \[deg\].
     pub alpha_bounds_deg: [f64; 2],
-    /// Bank bounds [deg].
+    /// Bank bounds \[deg\].
     pub bank_bounds_deg: [f64; 2],
     /// Heating-rate limit as a constraint on the model.
     pub heating: Constraint,
@@ -137,7 +137,7 @@ pub struct BettsShuttle {
     pub initial: BettsEnd,
     /// Final conditions (h, v, gamma).
     pub final_: BettsEnd,
-    /// Published optimum (t_f [s], final latitude [deg]) without and with the heating limit.
+    /// Published optimum (t_f \[s\], final latitude \[deg\]) without and with the heating limit.
     pub expected: [(f64, f64); 2],
 }
 
@@ -270,7 +270,7 @@ impl BettsShuttle {
         ]
     }
 
-    /// Lift coefficient of an angle of attack [deg].
+    /// Lift coefficient of an angle of attack \[deg\].
     pub fn cl_of_alpha_deg(&self, alpha_deg: f64) -> f64 {
         self.cl_alpha[0] + self.cl_alpha[1] * alpha_deg
     }

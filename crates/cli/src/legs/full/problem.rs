@@ -39,7 +39,7 @@
 //! (Eq V.17), `Psi = (r - r_targ, v3)` (Eq V.18), as leg 3.
 //!
 //! # Cost
-//! `phi = (m0 - m(tau)) g0` [lb] (Eq V.57) plus the one-sided
+//! `phi = (m0 - m(tau)) g0` \[lb\] (Eq V.57) plus the one-sided
 //! `K (Q - Q_D)^2 u0[Q - Q_D]` over the whole trajectory (Eq V.58, the
 //! solver's inequality penalty with its gain schedule), penalties on
 //! `Phi_a > phi_max`, the flown alpha below the aero data, the elevon beyond
@@ -66,9 +66,9 @@ pub const M: usize = 4;
 pub const UA_REF: f64 = 0.1;
 /// Scale of the equivalence-ratio penalty `(Phi_a - phi_max)/PHI_PEN_SCALE`.
 pub const PHI_PEN_SCALE: f64 = 0.01;
-/// Scale of the alpha-floor and elevon-limit penalties [rad] (0.1 deg).
+/// Scale of the alpha-floor and elevon-limit penalties \[rad\] (0.1 deg).
 pub const ANGLE_PEN_SCALE_RAD: f64 = 0.1 * std::f64::consts::PI / 180.0;
-/// Scale of the ground penalty [ft].
+/// Scale of the ground penalty \[ft\].
 pub const GROUND_PEN_SCALE_FT: f64 = 1.0;
 /// Number of inequalities: Phi_a, Q, alpha floor, elevon max, elevon min, ground.
 pub const N_INEQ: usize = 6;
@@ -85,7 +85,7 @@ pub enum Target {
     /// To orbit (as leg 3): switch times `(t_ign, t_off)`, cutoff at the
     /// circular speed, `Psi = (r - r_targ, v3)`.
     Orbit {
-        /// Target radius [ft].
+        /// Target radius \[ft\].
         r_target_ft: f64,
         /// Circular speed at the target radius [ft/s].
         v_circ_ft_s: f64,
@@ -97,13 +97,13 @@ pub enum Target {
 pub struct Loop {
     /// Elevon per alpha error, k_alpha [rad/rad].
     pub k_alpha: f64,
-    /// Elevon per pitch rate, k_q [rad/(rad/s)] = [s].
+    /// Elevon per pitch rate, k_q [rad/(rad/s)] = \[s\].
     pub k_q_s: f64,
-    /// Elevon actuator lag T_e [s].
+    /// Elevon actuator lag T_e \[s\].
     pub elevon_lag_s: f64,
-    /// Throttle lag T_a [s].
+    /// Throttle lag T_a \[s\].
     pub throttle_lag_s: f64,
-    /// Q-hold lag T_h [s].
+    /// Q-hold lag T_h \[s\].
     pub q_hold_lag_s: f64,
     /// Q-hold proportional gain k_p [rad/psf].
     pub q_hold_kp: f64,
@@ -126,27 +126,27 @@ pub struct FullProblem {
     pub target: Target,
     /// Loop gains.
     pub gains: Loop,
-    /// Q_D [psf].
+    /// Q_D \[psf\].
     pub q_d_psf: f64,
     /// Throttle smoothing weight K_s [lb/s].
     pub k_s: f64,
     /// Largest equivalence ratio.
     pub phi_max: f64,
-    /// Lowest flown alpha [rad] (penalised below).
+    /// Lowest flown alpha \[rad\] (penalised below).
     pub alpha_min_rad: f64,
-    /// Elevon limits [rad].
+    /// Elevon limits \[rad\].
     pub delta_e_limits_rad: [f64; 2],
-    /// Forward-integration limit [s].
+    /// Forward-integration limit \[s\].
     pub max_time_s: f64,
     /// Constraint tolerances (the solver's constraint scales).
     pub tol: [f64; 2],
     /// Control reference sizes `(u_a, u_R, u_alpha [rad], delta_R [rad])`.
     pub control_scales: [f64; M],
-    /// Switch-time reference [s] (orbit target).
+    /// Switch-time reference \[s\] (orbit target).
     pub switch_time_ref_s: f64,
-    /// Reference cost [lb].
+    /// Reference cost \[lb\].
     pub cost_ref_lb: f64,
-    /// Reference duration [s].
+    /// Reference duration \[s\].
     pub time_ref_s: f64,
 }
 
@@ -236,17 +236,17 @@ impl FullProblem {
         )
     }
 
-    /// Flight-path angle gamma [rad] (Eq V.25).
+    /// Flight-path angle gamma \[rad\] (Eq V.25).
     pub fn gamma(x: &[f64]) -> f64 {
         (-x[5] / x[3].hypot(x[4])).atan()
     }
 
-    /// Angle of attack `theta - gamma` [rad] (Eq V.24).
+    /// Angle of attack `theta - gamma` \[rad\] (Eq V.24).
     pub fn alpha(x: &[f64]) -> f64 {
         x[6] - Self::gamma(x)
     }
 
-    /// Q [psf] and dQ/dx (11).
+    /// Q \[psf\] and dQ/dx (11).
     pub fn q_and_grad(&self, x: &[f64]) -> (f64, [f64; N]) {
         let o = &self.models[0].options;
         let at = o.atmosphere.eval(x[0] - o.planet.r_ref_ft);
@@ -305,7 +305,7 @@ impl FullProblem {
         f
     }
 
-    /// The Q-hold term `w(V) (k_p (Q - Q_D) + k_d dQ/dt)` [rad] and its
+    /// The Q-hold term `w(V) (k_p (Q - Q_D) + k_d dQ/dt)` \[rad\] and its
     /// gradients over `x` (11) and `u` (4), from the model evaluation `e` at
     /// `(x, u)` and the assembled rows 0..9 of `f_x` (`fx`, row-major 11
     /// columns) and `f_u` (`fu`, 4 columns).
@@ -418,12 +418,12 @@ impl FullProblem {
         }
     }
 
-    /// The alpha command `u_alpha + a_h` [rad] of the pitch loop.
+    /// The alpha command `u_alpha + a_h` \[rad\] of the pitch loop.
     pub fn alpha_command(&self, x: &[f64], u: &[f64]) -> f64 {
         u[2] + x[11]
     }
 
-    /// The Q-hold target `w(V) (k_p (Q - Q_D) + k_d dQ/dt)` at `(x, u)` [rad]
+    /// The Q-hold target `w(V) (k_p (Q - Q_D) + k_d dQ/dt)` at `(x, u)` \[rad\]
     /// (what the hold offset `a_h` follows).
     pub fn hold(&self, x: &[f64], u: &[f64], phase: usize) -> f64 {
         let mut f = [0.0; N];
@@ -431,7 +431,7 @@ impl FullProblem {
         self.gains.q_hold_lag_s * f[11] + x[11]
     }
 
-    /// Propellant used since the start [lb].
+    /// Propellant used since the start \[lb\].
     pub fn propellant_lb(&self, x: &[f64]) -> f64 {
         (self.x0[8] - x[8]) * G0_FT_S2
     }
