@@ -503,18 +503,30 @@ fn line_of(text: &str, offset: usize) -> usize {
     text[..offset.min(text.len())].matches('\n').count() + 1
 }
 
-struct Check<'a> {
+/// The one set of field checks of the configs (`[leg3]`, `[full]` and the leg
+/// sections): each error names the file, the dotted field (`prefix` + field)
+/// and the allowed range.
+pub(crate) struct Check<'a> {
     file: &'a str,
+    prefix: &'a str,
 }
 
-impl Check<'_> {
-    fn range(&self, field: &str, v: f64, lo: f64, hi: f64) -> Result<f64, ConfigError> {
+impl<'a> Check<'a> {
+    /// Checks of the fields of one section: field names get `prefix`
+    /// (e.g. `"leg3."`).
+    pub(crate) fn section(file: &'a str, prefix: &'a str) -> Self {
+        Check { file, prefix }
+    }
+    fn name(&self, field: &str) -> String {
+        format!("{}{field}", self.prefix)
+    }
+    pub(crate) fn range(&self, field: &str, v: f64, lo: f64, hi: f64) -> Result<f64, ConfigError> {
         if v.is_finite() && v >= lo && v <= hi {
             Ok(v)
         } else {
             Err(ConfigError::Range {
                 file: self.file.into(),
-                field: field.into(),
+                field: self.name(field),
                 value: v,
                 range: format!("[{lo}, {hi}]"),
             })
@@ -526,19 +538,25 @@ impl Check<'_> {
         } else {
             Err(ConfigError::Range {
                 file: self.file.into(),
-                field: field.into(),
+                field: self.name(field),
                 value: v,
                 range: format!("(0, {hi}]"),
             })
         }
     }
-    fn count(&self, field: &str, v: usize, lo: usize, hi: usize) -> Result<usize, ConfigError> {
+    pub(crate) fn count(
+        &self,
+        field: &str,
+        v: usize,
+        lo: usize,
+        hi: usize,
+    ) -> Result<usize, ConfigError> {
         if (lo..=hi).contains(&v) {
             Ok(v)
         } else {
             Err(ConfigError::Range {
                 file: self.file.into(),
-                field: field.into(),
+                field: self.name(field),
                 value: v as f64,
                 range: format!("[{lo}, {hi}]"),
             })
@@ -559,7 +577,7 @@ impl Check<'_> {
     fn invalid(&self, field: &str, message: String) -> ConfigError {
         ConfigError::Invalid {
             file: self.file.into(),
-            field: field.into(),
+            field: self.name(field),
             message,
         }
     }
@@ -588,7 +606,7 @@ impl LegConfig {
         cfg.file = file.into();
         // sections whose presence matters (serde fills the defaults)
         let doc: toml::Table = toml::from_str(text).unwrap_or_default();
-        let ck = Check { file };
+        let ck = Check::section(file, "");
         if cfg.leg == 3 {
             for sec in ["cost", "controls", "solver"] {
                 if doc.contains_key(sec) {
@@ -616,7 +634,7 @@ impl LegConfig {
 
     /// Range and consistency checks (every field).
     pub fn validate(&self) -> Result<(), ConfigError> {
-        let ck = Check { file: &self.file };
+        let ck = Check::section(&self.file, "");
         ck.count("leg", self.leg as usize, 1, 3)?;
         ck.choice(
             "vehicle.atmosphere",

@@ -216,21 +216,10 @@ impl FullSection {
     /// Range checks of every field; errors name `file` and the dotted field
     /// (`full.max_step_s`) with the allowed range.
     pub fn validate(&self, file: &str) -> Result<(), ConfigError> {
-        let range = |field: &str, v: f64, lo: f64, hi: f64| {
-            if v.is_finite() && v >= lo && v <= hi {
-                Ok(())
-            } else {
-                Err(ConfigError::Range {
-                    file: file.into(),
-                    field: format!("full.{field}"),
-                    value: v,
-                    range: format!("[{lo}, {hi}]"),
-                })
-            }
-        };
-        let count = |field: &str, v: usize, lo: usize, hi: usize| {
-            range(field, v as f64, lo as f64, hi as f64)
-        };
+        let ck = crate::config::Check::section(file, "full.");
+        let range = |field: &str, v: f64, lo: f64, hi: f64| ck.range(field, v, lo, hi).map(|_| ());
+        let count =
+            |field: &str, v: usize, lo: usize, hi: usize| ck.count(field, v, lo, hi).map(|_| ());
         if self.legs_config.trim().is_empty() {
             return Err(ConfigError::Invalid {
                 file: file.into(),

@@ -359,21 +359,10 @@ impl Leg3Section {
     /// Range and consistency checks of every field; errors name `file` and
     /// the dotted field (`leg3.orbit_altitude_nmi`) with the allowed range.
     pub fn validate(&self, file: &str) -> Result<(), ConfigError> {
-        let range = |field: &str, v: f64, lo: f64, hi: f64| {
-            if v.is_finite() && v >= lo && v <= hi {
-                Ok(())
-            } else {
-                Err(ConfigError::Range {
-                    file: file.into(),
-                    field: format!("leg3.{field}"),
-                    value: v,
-                    range: format!("[{lo}, {hi}]"),
-                })
-            }
-        };
-        let count = |field: &str, v: usize, lo: usize, hi: usize| {
-            range(field, v as f64, lo as f64, hi as f64)
-        };
+        let ck = crate::config::Check::section(file, "leg3.");
+        let range = |field: &str, v: f64, lo: f64, hi: f64| ck.range(field, v, lo, hi).map(|_| ());
+        let count =
+            |field: &str, v: usize, lo: usize, hi: usize| ck.count(field, v, lo, hi).map(|_| ());
         range("orbit_altitude_nmi", self.orbit_altitude_nmi, 50.0, 2000.0)?;
         range(
             "orbit_reference_radius_ft",
