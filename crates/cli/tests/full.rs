@@ -19,8 +19,8 @@ fn cases() -> PathBuf {
 }
 
 /// Leg 2 from leg 1's end to 3000 ft/s (leg 1 solved on the way), joined,
-/// and the full problem to the same cutoff with `Psi = (Q - Q_D, dQ/dt)`.
-fn short_setup(extra: &str) -> (FullSetup, f64) {
+/// with its leg problem and propellant.
+fn short_legs() -> (JoinedLegs, hsv_cli::legs::LegProblem, f64) {
     let text = std::fs::read_to_string(cases().join("leg2.toml"))
         .unwrap()
         .replace("v_target_ft_s = 20000.0", "v_target_ft_s = 3000.0")
@@ -30,6 +30,39 @@ fn short_setup(extra: &str) -> (FullSetup, f64) {
     let (lst, l2) = hsv_cli::legs::solve_config_with_setup(cfg, &mut ()).unwrap();
     assert!(l2.converged, "{:?}", l2.failure);
     let j = JoinedLegs::new(&[&l2], &lst.problem);
+    (j, lst.problem, l2.propellant_lb)
+}
+
+/// An orbit-target problem (switch times, the gimbal loop) on the short
+/// legs: the rocket lit at 8 s (Phi_R = 0.92), the
+/// air-breathing shutdown at `t_off`, the "orbit" a cutoff at the legs'
+/// final inertial horizontal speed with `Psi = (r - r_final - 100 ft, v3)`:
+/// the machinery of the takeoff-to-orbit problem over 25 s instead of 2400 s.
+fn orbit_legs(t_off: f64) -> (JoinedLegs, hsv_cli::legs::LegProblem) {
+    let (mut j, lp, _) = short_legs();
+    let xf = *j.x.last().unwrap();
+    let w = lp.model.options.planet.omega_rad_s;
+    let vc = xf[3].hypot(xf[4] + w * xf[0] * xf[2].cos());
+    j.orbit = Some((xf[0] + 100.0, vc));
+    j.switch_times_s = Some([8.0, t_off]);
+    for v in j.rocket_throttle.iter_mut() {
+        *v = 0.92;
+    }
+    (j, lp)
+}
+
+fn orbit_config() -> FullConfig {
+    FullConfig::parse(
+        "[full]\nlegs_config = \"leg3.toml\"\nintervals = 40\n",
+        "full-orbit-short.toml",
+    )
+    .unwrap()
+}
+
+/// Leg 2 from leg 1's end to 3000 ft/s (leg 1 solved on the way), joined,
+/// and the full problem to the same cutoff with `Psi = (Q - Q_D, dQ/dt)`.
+fn short_setup(extra: &str) -> (FullSetup, f64) {
+    let (j, lp, prop) = short_legs();
     let fc = FullConfig::parse(
         &format!(
             "[full]\nlegs_config = \"leg2.toml\"\nv_target_ft_s = 3000.0\nintervals = 40\n{extra}"
@@ -37,8 +70,8 @@ fn short_setup(extra: &str) -> (FullSetup, f64) {
         "full-short.toml",
     )
     .unwrap();
-    let st = full::setup_from_legs(fc, j, &lst.problem, 0.0).unwrap();
-    (st, l2.propellant_lb)
+    let st = full::setup_from_legs(fc, j, &lp, 0.0).unwrap();
+    (st, prop)
 }
 
 type D = DualVec<f64, Const<{ N + M }>>;
@@ -77,7 +110,9 @@ fn samples(st: &FullSetup) -> Vec<([f64; N], [f64; M])> {
             let mut u = [0.0; M];
             g.controls.eval(sw.time(b), &mut u);
             u[0] += 0.02;
+            u[1] += 0.05;
             u[2] += 0.003;
+            u[3] += 0.002;
             x[7] += 0.01;
             x[10] += 0.005;
             x[11] += 0.002;
@@ -92,12 +127,38 @@ fn samples(st: &FullSetup) -> Vec<([f64; N], [f64; M])> {
 #[test]
 fn jacobians_match_finite_differences_and_dual_numbers() {
     let (st, _) = short_setup("");
-    let p = &st.problem;
+    check_jacobians(&st.problem, &samples(&st), &[0]);
+}
+
+/// As [`jacobians_match_finite_differences_and_dual_numbers`] for the orbit
+/// target in all three phases (air-breathing with the hold; both engines with
+/// the gimbal loop; rocket only), the Q-weighted alpha floor included.
+#[test]
+fn orbit_target_jacobians_match_in_every_phase() {
+    let (st, _) = short_setup("");
+    let (j, lp) = orbit_legs(18.0);
+    let p = full::problem_for(&orbit_config().full, &lp, &j);
+    assert!(matches!(p.target, full::Target::Orbit { .. }));
+    // a rocket throttle control inside the map's range (Phi_R = sin^2 0.35 = 0.12)
+    let pts: Vec<_> = samples(&st)
+        .into_iter()
+        .map(|(x, mut u)| {
+            u[1] = 0.35;
+            (x, u)
+        })
+        .collect();
+    check_jacobians(&p, &pts, &[0, 1, 2]);
+}
+
+fn check_jacobians(p: &FullProblem, samples: &[([f64; N], [f64; M])], phases: &[usize]) {
     let (mut worst_fd, mut worst_dual, mut worst_other) = (0.0f64, 0.0f64, 0.0f64);
-    for (x, u) in samples(&st) {
+    for (phase, (x, u)) in phases
+        .iter()
+        .flat_map(|&ph| samples.iter().map(move |&s| (ph, s)))
+    {
         let mut fx = vec![0.0; N * N];
         let mut fu = vec![0.0; N * M];
-        p.dynamics_jacobians(0.0, &x, &u, 0, &mut fx, &mut fu);
+        p.dynamics_jacobians(0.0, &x, &u, phase, &mut fx, &mut fu);
         let mut ana = vec![0.0; N * (N + M)];
         for r in 0..N {
             ana[r * (N + M)..r * (N + M) + N].copy_from_slice(&fx[r * N..(r + 1) * N]);
@@ -114,17 +175,17 @@ fn jacobians_match_finite_differences_and_dual_numbers() {
         ];
         let mut fd = vec![0.0; N * (N + M)];
         hsv_fdcheck::jacobian(
-            &mut |z: &[f64], f: &mut [f64]| p.dynamics(0.0, &z[..N], &z[N..], 0, f),
+            &mut |z: &[f64], f: &mut [f64]| p.dynamics(0.0, &z[..N], &z[N..], phase, f),
             &z,
             &h,
             N,
             &mut fd,
         );
         let (e_fd, r, c) = hsv_fdcheck::column_scaled_error(&ana, &fd, N, N + M, 1e-12);
-        let dual = dual_jacobian(p, &z, 0);
+        let dual = dual_jacobian(p, &z, phase);
         let (e_d, rd, cd) = hsv_fdcheck::column_scaled_error(&ana, &dual, N, N + M, 1e-300);
         eprintln!(
-            "V {:.0} ft/s: [f_x|f_u] vs Richardson {e_fd:.2e} at ({r},{c}), vs num-dual {e_d:.2e} at ({rd},{cd})",
+            "phase {phase}, V {:.0} ft/s: [f_x|f_u] vs Richardson {e_fd:.2e} at ({r},{c}), vs num-dual {e_d:.2e} at ({rd},{cd})",
             (x[3] * x[3] + x[4] * x[4] + x[5] * x[5]).sqrt()
         );
         worst_fd = worst_fd.max(e_fd);
@@ -151,10 +212,10 @@ fn jacobians_match_finite_differences_and_dual_numbers() {
         worst_other = worst_other.max(e);
         let mut cx = vec![0.0; 6 * N];
         let mut cu = vec![0.0; 6 * M];
-        p.inequality_jacobians(0.0, &x, &u, 0, &mut cx, &mut cu);
+        p.inequality_jacobians(0.0, &x, &u, phase, &mut cx, &mut cu);
         let mut fdc = vec![0.0; 6 * N];
         hsv_fdcheck::jacobian(
-            &mut |x: &[f64], o: &mut [f64]| p.inequalities(0.0, x, &u, 0, o),
+            &mut |x: &[f64], o: &mut [f64]| p.inequalities(0.0, x, &u, phase, o),
             &x,
             &h[..N],
             6,
@@ -257,6 +318,99 @@ fn adjoint_gradients_match_finite_differences() {
     assert!(errs[2] < 2e-5, "{errs:?}");
 }
 
+/// The orbit target's gradients: node gradients of J, r - r_targ and v3
+/// along a smooth direction in all four controls (the gimbal loop acting in
+/// the rocket phases), and the switch-time gradients of Eq V.47 (ignition and
+/// air-breathing shutdown, `g_i = dJ/dt_si`, `M(c, i) = dPsi_c/dt_si`),
+/// against central differences of forward sweeps (the cutoff moving).
+#[test]
+fn orbit_target_adjoint_gradients_match_finite_differences() {
+    // the air-breathing shutdown past the cutoff, as in the shipped case
+    // (in dense air the rocket alone does not accelerate the vehicle)
+    let (j, lp) = orbit_legs(1000.0);
+    let st = full::setup_from_legs(orbit_config(), j, &lp, 0.0).unwrap();
+    let p = &st.problem;
+    let method = st.options.method;
+    let gains = vec![1.0; p.n_inequalities()];
+    let mut g = st.guess.clone();
+    assert_eq!(g.switches, vec![8.0, 1000.0]);
+    let sw = sweep_once(p, &mut g, &gains, method).unwrap();
+    eprintln!("cutoff at {:.2} s", sw.tau);
+    assert!(sw.tau > 10.0 && sw.tau < 1000.0, "cutoff {} s", sw.tau);
+    let nn = g.controls.n_nodes();
+    let t_end = g.controls.node_time(nn - 1);
+    let du: Vec<f64> = (0..nn * M)
+        .map(|k| {
+            let t = g.controls.node_time(k / M) / t_end;
+            match k % M {
+                0 => 0.02 * (3.0 * t).cos(),
+                1 => 0.05 * (2.0 * t).sin(),
+                2 => 0.002 * (1.0 + (5.0 * t).sin()),
+                _ => 0.002 * (4.0 * t).cos(),
+            }
+        })
+        .collect();
+    let pred_j: f64 = sw.g_j.iter().zip(&du).map(|(a, b)| a * b).sum();
+    let pred: Vec<f64> = (0..2)
+        .map(|c| {
+            (0..nn)
+                .map(|k| {
+                    (0..M)
+                        .map(|i| sw.g_psi[(k * 2 + c) * M + i] * du[k * M + i])
+                        .sum::<f64>()
+                })
+                .sum()
+        })
+        .collect();
+    let fd = hsv_fdcheck::central_jacobian(
+        |e, out| {
+            let mut gg = g.clone();
+            for (v, d) in gg.controls.values_mut().iter_mut().zip(&du) {
+                *v += e[0] * d;
+            }
+            let (j, psi) = forward(p, &gg, &gains, method);
+            out[0] = j;
+            out[1] = psi[0];
+            out[2] = psi[1];
+        },
+        &[0.0],
+        3,
+        1e-3,
+    );
+    let rel = |a: f64, b: f64| (a - b).abs() / b.abs().max(1e-9);
+    let errs = [rel(pred_j, fd[0]), rel(pred[0], fd[1]), rel(pred[1], fd[2])];
+    eprintln!(
+        "controls: dJ {pred_j:.6e} vs {:.6e}, dr {:.6e} vs {:.6e}, dv3 {:.6e} vs {:.6e}: relative errors {errs:?}",
+        fd[0], pred[0], fd[1], pred[1], fd[2]
+    );
+    let npi = p.n_switches();
+    let mut worst_sw = 0.0f64;
+    for i in 0..npi {
+        let fd = hsv_fdcheck::central_jacobian(
+            |e, out| {
+                let mut gg = g.clone();
+                gg.switches[i] += e[0];
+                let (j, psi) = forward(p, &gg, &gains, method);
+                out[0] = j;
+                out[1] = psi[0];
+                out[2] = psi[1];
+            },
+            &[0.0],
+            3,
+            1e-3,
+        );
+        let ana = [sw.g[i], sw.m_mat[i], sw.m_mat[npi + i]];
+        let e: Vec<f64> = (0..3).map(|k| rel(ana[k], fd[k])).collect();
+        eprintln!(
+            "switch {i}: dJ {:.6e} vs {:.6e}, dr {:.6e} vs {:.6e}, dv3 {:.6e} vs {:.6e}: rel {e:?}",
+            ana[0], fd[0], ana[1], fd[1], ana[2], fd[2]
+        );
+        worst_sw = e.iter().copied().fold(worst_sw, f64::max);
+    }
+    assert!(errs.iter().all(|&e| e < 1e-5), "{errs:?}");
+    assert!(worst_sw < 1e-3, "switch-time gradients {worst_sw:e}");
+}
+
 /// The short horizon solved on the 9-state model: terminal Q and dQ/dt met,
 /// Q never above Q_D + 5 psf, the elevon inside its limits, and the
 /// propellant not above the 7-state leg's over the same speed range.
@@ -331,4 +485,65 @@ fn short_period_derivatives_along_the_legs() {
             );
         }
     }
+}
+
+/// The shipped full trajectories, legs solved on the way (slow: about 2 min
+/// each on the 2-core machine; `cargo test -p hsv-cli --release --test full
+/// -- --ignored shipped`): the 9-state solve's propellant does not exceed
+/// the sum over the legs it starts from, and its terminal conditions, Q
+/// limit and elevon limits hold.
+fn shipped_full(file: &str) -> full::FullSummary {
+    let cfg = FullConfig::load(&cases().join(file)).unwrap();
+    let (_, sum) = full::solve_config(cfg, &mut ()).unwrap();
+    eprintln!(
+        "{file}: propellant {:.1} lb (legs {:.1} lb = {:?}), converged {}, {} iterations, optimality {:.2e}, failure {:?}, terminal {:?}, switches {:?}, q max {:.2}, elevon {:?}, wall {:.1} s (+ legs {:.1} s)",
+        sum.propellant_lb,
+        sum.legs_sum_propellant_lb,
+        sum.legs_propellant_lb,
+        sum.converged,
+        sum.iterations,
+        sum.optimality,
+        sum.failure,
+        sum.terminal,
+        sum.switch_times_s,
+        sum.q_max_psf,
+        sum.elevon_range_deg,
+        sum.wall_s,
+        sum.legs_wall_s
+    );
+    assert!(
+        sum.propellant_lb <= sum.legs_sum_propellant_lb,
+        "{} > {}",
+        sum.propellant_lb,
+        sum.legs_sum_propellant_lb
+    );
+    assert!(sum.q_max_psf < 1005.0, "q max {}", sum.q_max_psf);
+    assert!(sum.elevon_range_deg[0] > -20.5 && sum.elevon_range_deg[1] < 20.5);
+    sum
+}
+
+#[test]
+#[ignore]
+fn shipped_full_trajectory_to_orbit_beats_the_legs() {
+    let sum = shipped_full("full.toml");
+    let t = |n: &str| sum.terminal.iter().find(|(k, _)| k == n).unwrap().1;
+    assert_eq!(sum.target, "orbit");
+    assert!(
+        t("radius_minus_target_ft").abs() < 100.0,
+        "{:?}",
+        sum.terminal
+    );
+    assert!(t("v_down_ft_s").abs() < 1.0, "{:?}", sum.terminal);
+    assert_eq!(sum.switch_times_s.len(), 2);
+    assert!(sum.switch_times_s[0] <= sum.switch_times_s[1]);
+}
+
+#[test]
+#[ignore]
+fn shipped_full_legs_1_2_beat_the_legs() {
+    let sum = shipped_full("full-leg2.toml");
+    let t = |n: &str| sum.terminal.iter().find(|(k, _)| k == n).unwrap().1;
+    assert_eq!(sum.target, "leg2_end");
+    assert!(t("q_minus_q_target_psf").abs() < 1.0, "{:?}", sum.terminal);
+    assert!(t("qdot_psf_s").abs() < 0.5, "{:?}", sum.terminal);
 }

@@ -1,6 +1,8 @@
 //! Ctrl-C in `hsv solve --leg N`: SIGINT stops the solve after its current
 //! iteration, the best iterate's history is written (atomically) and its
-//! summary printed with `interrupted: true`, one line on stderr, exit 130.
+//! summary printed with `interrupted: true`, one line on stderr, exit 130;
+//! the same for the previous leg when the SIGINT lands while a leg-2 config
+//! solves leg 1 on the way.
 //!
 //! Unix only (SIGINT via `kill -INT`).
 #![cfg(unix)]
@@ -159,31 +161,115 @@ fn ctrl_c_keeps_the_best_iterate_of_leg_2() {
     assert_eq!(names, ["leg2.mcap", "leg2_interrupt.toml"]);
 }
 
-/// Ctrl-C while the shipped leg-2 config is still solving leg 1 on the way:
-/// there is no leg-2 iterate, so nothing is written; one line, exit 130.
+/// The shipped leg-2 config next to a copy of leg1.toml that does not
+/// converge before it is interrupted (tiny optimality tolerance, no
+/// iteration limit), so the SIGINT lands in leg 1 solved on the way.
+fn leg2_with_slow_leg1(dir: &Path) -> PathBuf {
+    let leg1: String = std::fs::read_to_string(cases().join("leg1.toml"))
+        .unwrap()
+        .lines()
+        .map(|l| match l.split('=').next().map(str::trim) {
+            Some("tol_optimality") => "tol_optimality = 1e-12".to_string(),
+            Some("max_iterations") => "max_iterations = 1000000".to_string(),
+            _ => l.to_string(),
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    assert!(leg1.contains("tol_optimality = 1e-12") && leg1.contains("max_iterations = 1000000"));
+    std::fs::write(dir.join("leg1.toml"), leg1).unwrap();
+    let leg2 = std::fs::read_to_string(cases().join("leg2.toml")).unwrap();
+    assert!(leg2.contains("previous_leg_config = \"leg1.toml\""));
+    let path = dir.join("leg2.toml");
+    std::fs::write(&path, leg2).unwrap();
+    path
+}
+
+/// Ctrl-C while a leg-2 config is still solving leg 1 on the way: leg 2 is
+/// not started; leg 1's best iterate is reported (summary with
+/// `interrupted: true`, `leg: 1`, `not_started_leg: 2`), its history written
+/// to the `-o` path (source `leg 1`), one line on stderr saying so, exit 130.
 #[test]
-fn ctrl_c_during_the_previous_leg_writes_nothing() {
+fn ctrl_c_during_the_previous_leg_keeps_its_best_iterate() {
     let dir = tempfile::tempdir().unwrap();
+    let cfg = leg2_with_slow_leg1(dir.path());
     let out = dir.path().join("leg2.mcap");
-    let cfg = cases().join("leg2.toml");
-    let mut child = spawn(&[
-        "solve",
-        "--leg",
-        "2",
-        cfg.to_str().unwrap(),
-        "-o",
-        out.to_str().unwrap(),
-    ]);
-    std::thread::sleep(Duration::from_millis(500));
-    sigint(&child);
-    let status = wait(&mut child, Duration::from_secs(120));
-    let (stdout, stderr) = read_all(&mut child);
-    assert_eq!(status.code(), Some(130), "stderr: {stderr}");
-    assert!(stdout.is_empty(), "{stdout}");
-    assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
-    assert!(
-        stderr.contains("interrupted: solve --leg 2 stopped by Ctrl-C while solving the previous leg; nothing written"),
-        "{stderr}"
-    );
-    assert!(!out.exists());
+    for json in [true, false] {
+        let _ = std::fs::remove_file(&out);
+        let mut args = vec![
+            "solve",
+            "--leg",
+            "2",
+            cfg.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+        ];
+        if json {
+            args.push("--json");
+        }
+        let mut child = spawn(&args);
+        std::thread::sleep(Duration::from_secs(2));
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "leg 1 ended before SIGINT"
+        );
+        sigint(&child);
+        let status = wait(&mut child, Duration::from_secs(120));
+        let (stdout, stderr) = read_all(&mut child);
+        assert_eq!(status.code(), Some(130), "stderr: {stderr}");
+        assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
+        let head = "hsv: interrupted: solve --leg 2 stopped by Ctrl-C while solving leg 1 on the way, after ";
+        let tail = format!(
+            "; leg 2 not started; leg 1's best iterate reported, its history written to {}",
+            out.display()
+        );
+        assert!(
+            stderr.starts_with(head) && stderr.trim_end().ends_with(&tail),
+            "{stderr}"
+        );
+        let iterations: u64 = stderr[head.len()..]
+            .split(' ')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap();
+
+        // the MCAP file holds leg 1's interrupted iterate
+        let h = hsv_cli::histories::read_mcap(&out).unwrap();
+        assert_eq!(h.summary.source, "leg 1");
+        assert_eq!(h.summary.iterations as u64, iterations);
+        assert!(!h.summary.converged);
+        assert_eq!(h.summary.extra["interrupted"], true);
+        assert!(h.summary.extra["gnc_report"]["elevon"].is_object());
+        assert!(h.len() > 2);
+        if json {
+            assert_eq!(stdout.trim().lines().count(), 1, "{stdout}");
+            let v: serde_json::Value = serde_json::from_str(stdout.trim()).unwrap();
+            assert_eq!(v["interrupted"], true);
+            assert_eq!(v["converged"], false);
+            assert_eq!(v["leg"], 1);
+            assert_eq!(v["not_started_leg"], 2);
+            assert_eq!(v["iterations"].as_u64(), Some(iterations));
+            assert_eq!(v["output"].as_str().unwrap(), out.to_str().unwrap());
+            assert_eq!(h.summary.extra["solve_summary"], v);
+            assert_eq!(h.time_s.last().copied(), v["final_time_s"].as_f64());
+        } else {
+            assert!(stdout.contains("leg           1\n"), "{stdout}");
+            assert!(stdout.contains("interrupted   true\n"), "{stdout}");
+            assert!(!stdout.contains("leg           2"), "{stdout}");
+            assert!(
+                stdout.contains(&format!("output        {}", out.display())),
+                "{stdout}"
+            );
+        }
+        // leg 1's config is echoed (not leg 2's)
+        let toml = h.summary.config["toml"].as_str().unwrap();
+        assert!(toml.contains("tol_optimality = 1e-12"), "{toml}");
+        // no temporary file left
+        let mut names: Vec<String> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        names.sort();
+        assert_eq!(names, ["leg1.toml", "leg2.mcap", "leg2.toml"]);
+    }
 }

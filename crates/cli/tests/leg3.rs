@@ -16,6 +16,8 @@ use hsv_dynamics::check::steps7;
 use hsv_dynamics::model7::State7;
 use hsv_dynamics::vehicle::Vehicle;
 use hsv_tpbvp::{Guess, Method, Problem, Sweep, sweep_once};
+use nalgebra::{Const, U1};
+use num_dual::{Derivative, DualVec};
 
 fn case() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/cases/leg3-explicit.toml")
@@ -136,10 +138,28 @@ fn samples(st: &Leg3Setup) -> Vec<([f64; N], [f64; 3])> {
 #[test]
 fn jacobians_match_finite_differences() {
     let (_, sec) = load_case();
-    let st = setup_with(&sec);
+    let mut seed = sec.clone();
+    seed.rocket_throttle_map = "seed".into();
+    let mut worst: f64 = 0.0;
+    for (sec, st) in [(&sec, setup_with(&sec)), (&seed, setup_with(&seed))] {
+        worst = worst.max(jacobian_errors(sec, &st));
+    }
+    // measured: f_x|f_u <= 1.4e-6 (the edge of the atmosphere, 300 kft: mass
+    // flow vs throttle), cutoff 2.8e-9, Psi 7.6e-10, Q gradient 3.6e-6 (dQ/dv3
+    // at v3 = -17 ft/s, central-difference noise)
+    assert!(worst < 1e-5, "worst error {worst:e}");
+}
+
+/// Worst column-scaled error of the problem's Jacobians against finite
+/// differences at the guess samples (the `[leg3]` settings `sec`: map and cutoff).
+fn jacobian_errors(sec: &Leg3Section, st: &Leg3Setup) -> f64 {
     let p = &st.problem;
     let mut worst: f64 = 0.0;
-    for (x, u) in samples(&st) {
+    eprintln!(
+        "rocket_throttle_map {}, cutoff {}",
+        sec.rocket_throttle_map, sec.cutoff
+    );
+    for (x, u) in samples(st) {
         let s7 = steps7(&State7::from_column_slice(&x[..7]));
         let mut z = [0.0; N + 3];
         z[..N].copy_from_slice(&x);
@@ -194,6 +214,16 @@ fn jacobians_match_finite_differences() {
         let (e, _, c) = hsv_fdcheck::column_scaled_error(&ox, &fd, 1, N, 1e-12);
         eprintln!("cutoff gradient error {e:.2e} (column {c})");
         worst = worst.max(e);
+        // and the energy cutoff's (the same point, the other cutoff)
+        let mut esec = sec.clone();
+        esec.cutoff = "energy".into();
+        let pe = leg3::Leg3Problem::new(Vehicle::winged_cone(), Atmosphere::default(), p.x0, &esec);
+        let mut ox = vec![0.0; N];
+        pe.cutoff_gradient(0.0, &xe, &mut ox);
+        let fd = hsv_fdcheck::central_jacobian(|x, o| o[0] = pe.cutoff(0.0, x), &xe, 1, 1e-4);
+        let (e, _, c) = hsv_fdcheck::column_scaled_error(&ox, &fd, 1, N, 1e-12);
+        eprintln!("energy cutoff gradient error {e:.2e} (column {c})");
+        worst = worst.max(e);
         let mut px = vec![0.0; 2 * N];
         let mut pt = vec![0.0; 2];
         p.constraints_jacobian(0.0, &x, &mut px, &mut pt);
@@ -242,10 +272,154 @@ fn jacobians_match_finite_differences() {
             assert_eq!(c[2] > 0.0, above, "alpha-ceiling sign at alpha {}", xs[7]);
         }
     }
-    // measured: f_x|f_u <= 1.4e-6 (the edge of the atmosphere, 300 kft: mass
-    // flow vs throttle), cutoff 2.8e-9, Psi 7.6e-10, Q gradient 3.6e-6 (dQ/dv3
-    // at v3 = -17 ft/s, central-difference noise)
-    assert!(worst < 1e-5, "worst error {worst:e}");
+    worst
+}
+
+type D = DualVec<f64, Const<{ N + 3 }>>;
+
+/// `[f_x | f_u]` of `p` at `(x, u)` by dual numbers through
+/// `Leg3Problem::dynamics_generic` (the model's `f_generic`, the rocket map
+/// generic as well).
+fn dual_jacobian(p: &leg3::Leg3Problem, x: &[f64; N], u: &[f64; 3], phase: usize) -> Vec<f64> {
+    let d = |v: f64, i: usize| D::new(v, Derivative::derivative_generic(Const::<{ N + 3 }>, U1, i));
+    let xd: [D; N] = std::array::from_fn(|i| d(x[i], i));
+    let ud: [D; 3] = std::array::from_fn(|i| d(u[i], N + i));
+    let f = p.dynamics_generic(&xd, &ud, phase);
+    let mut out = vec![0.0; N * (N + 3)];
+    for i in 0..N {
+        let e = f[i].eps.unwrap_generic(Const::<{ N + 3 }>, U1);
+        for c in 0..N + 3 {
+            out[i * (N + 3) + c] = e[c];
+        }
+    }
+    out
+}
+
+/// The analytic `[f_x | f_u]` (the solver's, with the rocket map's chain
+/// rule) against dual numbers of the same `f`, both maps, all three phases,
+/// at the guess samples and at a rocket throttle near the coast (`Phi_R =
+/// 1e-6`) and at full thrust (`Phi_R = 1`, where the seed map's `u_R = 0`).
+#[test]
+fn jacobians_match_dual_numbers() {
+    let (_, sec) = load_case();
+    let mut worst: f64 = 0.0;
+    for map in ["sine_squared", "seed"] {
+        let mut sec = sec.clone();
+        sec.rocket_throttle_map = map.into();
+        let st = setup_with(&sec);
+        let p = &st.problem;
+        for (x, u) in samples(&st) {
+            let mut us = vec![u];
+            for phi in [1e-6, 1.0] {
+                let mut v = u;
+                v[2] = p.rocket_map.control(phi);
+                us.push(v);
+            }
+            for u in us {
+                for phase in 0..3 {
+                    let mut fx = vec![0.0; N * N];
+                    let mut fu = vec![0.0; N * 3];
+                    p.dynamics_jacobians(0.0, &x, &u, phase, &mut fx, &mut fu);
+                    let mut ana = vec![0.0; N * (N + 3)];
+                    for r in 0..N {
+                        ana[r * (N + 3)..r * (N + 3) + N].copy_from_slice(&fx[r * N..(r + 1) * N]);
+                        ana[r * (N + 3) + N..(r + 1) * (N + 3)]
+                            .copy_from_slice(&fu[r * 3..(r + 1) * 3]);
+                    }
+                    let dual = dual_jacobian(p, &x, &u, phase);
+                    let (e, r, c) = hsv_fdcheck::column_scaled_error(&ana, &dual, N, N + 3, 1e-12);
+                    worst = worst.max(e);
+                    if e > 1e-10 {
+                        eprintln!(
+                            "{map}, phase {phase}, Phi_R {:.2e}: dual error {e:.2e} at ({r}, {c})",
+                            p.rocket_throttle(&u)
+                        );
+                    }
+                }
+            }
+        }
+    }
+    eprintln!("f_x|f_u against dual numbers: worst column-scaled error {worst:.2e}");
+    assert!(worst < 1e-10, "worst error {worst:e}");
+}
+
+/// The rocket throttle maps: the sine-squared map reaches a coast and full
+/// thrust at finite control with a smooth extremum at both (the seed map
+/// only full thrust), both round-trip `control -> throttle`, and the model's
+/// `u_R = cot w_R` gives `1/(1 + u_R^2) = sin^2 w_R`; `du_R/dw_R` against a
+/// central difference.
+#[test]
+fn rocket_throttle_maps() {
+    use leg3::RocketThrottleMap as Map;
+    for phi in [0.0, 1e-6, 0.3, 0.99, 1.0] {
+        for map in [Map::SineSquared, Map::Seed] {
+            if map == Map::Seed && phi == 0.0 {
+                continue;
+            }
+            let c = map.control(phi);
+            assert!(c.is_finite());
+            assert!((map.throttle(c) - phi).abs() < 1e-12, "{map:?} {phi}");
+            let (u, du) = map.model_u_r(c);
+            assert!((1.0 / (1.0 + u * u) - phi).abs() < 1e-12, "{map:?} {phi}");
+            if c > 1e-3 {
+                let h = 1e-6;
+                let fd = (map.model_u_r(c + h).0 - map.model_u_r(c - h).0) / (2.0 * h);
+                assert!(
+                    (fd - du).abs() < 1e-5 * du.abs().max(1.0),
+                    "{map:?} {phi}: {fd} vs {du}"
+                );
+            }
+        }
+    }
+    // a coast and full thrust at finite control, both stationary points of
+    // sin^2 (dPhi/dw = sin 2w)
+    let m = Map::SineSquared;
+    assert_eq!(m.control(0.0), 0.0);
+    assert_eq!(m.throttle(0.0), 0.0);
+    assert!((m.control(1.0) - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+    let (u0, _) = m.model_u_r(0.0);
+    assert!(1.0 / (1.0 + u0 * u0) < 1e-100, "coast fed as u_R = {u0:e}");
+    // the seed map needs u_R = 1000 for Phi_R = 1e-6
+    assert!((Map::Seed.control(1e-6) - 999.9995).abs() < 1e-3);
+}
+
+/// The cutoffs at the perigee of a Hohmann-type transfer from the leg start
+/// radius to r_targ: Eq V.95 fires there (the perigee speed exceeds V_c),
+/// the energy cutoff does not; on the target circular orbit both are zero.
+#[test]
+fn cutoffs_on_a_transfer_orbit() {
+    let (_, sec) = load_case();
+    let mut esec = sec.clone();
+    esec.cutoff = "energy".into();
+    let st = setup_with(&sec);
+    let pv = &st.problem;
+    let pe = leg3::Leg3Problem::new(Vehicle::winged_cone(), Atmosphere::default(), pv.x0, &esec);
+    let mu = pe.mu_ft3_s2;
+    let (r1, r2) = (pv.x0[0], pv.r_target_ft);
+    // inertial perigee speed of the transfer ellipse, pointing north (so
+    // that the rotation term omega r cos mu sits in v2)
+    let vp = (mu * 2.0 * r2 / (r1 * (r1 + r2))).sqrt();
+    let mut x = pv.x0;
+    let w = pv.models[0].options.planet.omega_rad_s;
+    x[3] = vp;
+    x[4] = -w * x[0] * x[2].cos();
+    x[5] = 0.0;
+    eprintln!(
+        "perigee {vp:.1} ft/s vs V_c {:.1}: Omega V.95 {:.3e}, energy {:.3e}",
+        pv.v_circ_ft_s,
+        pv.cutoff(0.0, &x),
+        pe.cutoff(0.0, &x)
+    );
+    assert!(vp > pv.v_circ_ft_s);
+    assert!(pv.cutoff(0.0, &x) > 0.0);
+    assert!(pe.cutoff(0.0, &x) < 0.0);
+    // on the target orbit
+    let mut xc = x;
+    xc[0] = r2;
+    xc[3] = pv.v_circ_ft_s;
+    xc[4] = -w * r2 * x[2].cos();
+    assert!(pv.cutoff(0.0, &xc).abs() < 1e-12);
+    assert!(pe.cutoff(0.0, &xc).abs() < 1e-12);
 }
 
 /// The backward sweep's node gradients of J and of both rows of Psi along a
@@ -430,8 +604,13 @@ fn check_orbit(sum: &leg3::Leg3Summary) {
 
 /// The shipped case end to end: leg 1 and leg 2 solved on the way
 /// (`data/cases/leg3.toml`, `[start] previous_leg_config = "leg2.toml"`),
-/// then the leg-3 stages. Slow: see docs/LEGS.md ("Leg 3") for the measured
-/// iterations, time and the optimality measure (not converged to it).
+/// then the leg-3 stages. Slow (~10 s): see docs/LEGS.md ("Leg 3") for the
+/// measured iterations, time and the optimality measure. NOT converged: the
+/// iteration limit stops a descent that still pays (the cost falls ~1
+/// lb/iteration toward a burn-coast-burn ascent, see "Gaps"), so this asserts
+/// the terminal targets and the propellant of the staged solve (58,707 lb
+/// measured; 65,810 lb before the rocket map and the staging changes), not
+/// `converged`.
 #[test]
 #[ignore]
 fn leg3_reaches_orbit() {
@@ -439,6 +618,7 @@ fn leg3_reaches_orbit() {
         &Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/cases/leg3.toml"),
     )
     .unwrap();
+    let mut costs = Vec::new();
     let mut obs = |r: &hsv_tpbvp::IterationRecord| {
         if r.iteration.is_multiple_of(100) {
             eprintln!(
@@ -446,8 +626,29 @@ fn leg3_reaches_orbit() {
                 r.iteration, r.cost, r.final_time, r.violation, r.optimality, r.trust
             )
         }
+        // leg 3's records only (legs 1-2 report through the same observer)
+        if r.cost < 100_000.0 {
+            costs.push(r.cost);
+        }
     };
     let (st, sum) = leg3::solve_config_with_setup(&cfg, &mut obs).unwrap();
+    let n = costs.len();
+    if n > 100 {
+        eprintln!(
+            "cost {:.2} -> {:.2} lb over the last 100 records: {:.3} lb/iteration",
+            costs[n - 101],
+            costs[n - 1],
+            (costs[n - 101] - costs[n - 1]) / 100.0
+        );
+    }
+    if n > 700 {
+        eprintln!(
+            "first stage, its last 100 records: {:.2} -> {:.2} lb, {:.3} lb/iteration",
+            costs[n - 402],
+            costs[n - 302],
+            (costs[n - 402] - costs[n - 302]) / 100.0
+        );
+    }
     let leg2 = sum.previous.as_ref().expect("leg 2 solved on the way");
     assert!(leg2.converged && leg2.previous.is_some());
     // leg 3 starts from leg 2's end state verbatim
@@ -456,6 +657,11 @@ fn leg3_reaches_orbit() {
     report(&sum);
     check_orbit(&sum);
     assert!(sum.cost_lb < j0, "no improvement on the guess ({j0} lb)");
+    assert!(
+        sum.propellant_lb < 62_000.0,
+        "propellant {} lb",
+        sum.propellant_lb
+    );
 }
 
 /// The pole check: the leg-2 end of the shipped legs (hsv solve --leg 2
@@ -463,20 +669,24 @@ fn leg3_reaches_orbit() {
 /// circle (inclination 88.5 deg) heading south; the explicit case (45 deg N,
 /// inertial heading due north) heads for the pole itself (90 deg) but its
 /// leg ends near 64 deg N, so its guess path stays clear.
+/// The leg-2 end of the shipped legs (hsv solve --leg 2 data/cases/leg2.toml
+/// --json, final_state).
+const LEG2_END: [f64; N] = [
+    21_050_996.97,
+    439.227 * std::f64::consts::PI / 180.0,
+    83.660_558 * std::f64::consts::PI / 180.0,
+    -19_482.162,
+    4_521.622,
+    -17.234,
+    164_964.3 / 32.174,
+    1.17 * std::f64::consts::PI / 180.0,
+    1.025_183, // sqrt(1.051)
+];
+
 #[test]
 fn pole_clearance_of_the_starts() {
     let (_, sec) = load_case();
-    let x2 = [
-        21_050_996.97,
-        439.227_f64.to_radians(),
-        83.660_558_f64.to_radians(),
-        -19_482.162,
-        4_521.622,
-        -17.234,
-        164_964.3 / 32.174,
-        1.17_f64.to_radians(),
-        1.051_f64.sqrt(),
-    ];
+    let x2 = LEG2_END;
     let p = leg3::Leg3Problem::new(Vehicle::winged_cone(), Atmosphere::default(), x2, &sec);
     let (apex, poleward) = leg3::pole_clearance(&p, &x2);
     eprintln!("leg-2 end: apex {apex:.3} deg, poleward {poleward}");
@@ -495,15 +705,77 @@ fn pole_clearance_of_the_starts() {
     assert!(e.to_string().contains("pole"), "{e}");
 }
 
-/// Diagnostic (ignored): where the optimality measure sits after a solve.
+/// Diagnostic (ignored): where the optimality measure sits after a solve of
+/// the explicit case (or, with `LEG3_FROM_LEG2=1`, of the shipped leg-2 end),
+/// the cost fall, the largest inertial horizontal speed before the cutoff and
+/// a trajectory table. Settings from the environment: `LEG3_IT` (final
+/// stage), `LEG3_CONT_IT`, `LEG3_CONT` (first stage), `LEG3_MAP`,
+/// `LEG3_CUTOFF`, `LEG3_LAW`, `LEG3_QN`, `LEG3_INTERVALS`, `LEG3_EVERY`
+/// (print every n-th iteration record). docs/LEGS.md ("Leg 3") quotes its
+/// runs.
 #[test]
 #[ignore]
 fn leg3_optimality_breakdown() {
     let (_, mut sec) = load_case();
     sec.max_iterations = std::env::var("LEG3_IT").map_or(300, |v| v.parse().unwrap());
-    let st = setup_with(&sec);
+    if let Ok(m) = std::env::var("LEG3_MAP") {
+        sec.rocket_throttle_map = m;
+    }
+    if let Ok(v) = std::env::var("LEG3_CONT_IT") {
+        sec.continuation_iterations = v.parse().unwrap();
+    }
+    if let Ok(v) = std::env::var("LEG3_CONT") {
+        sec.continuation_factor = v.parse().unwrap();
+    }
+    if let Ok(v) = std::env::var("LEG3_INTERVALS") {
+        sec.intervals = v.parse().unwrap();
+    }
+    if let Ok(v) = std::env::var("LEG3_QN") {
+        sec.quasi_newton = v.parse().unwrap();
+    }
+    if let Ok(v) = std::env::var("LEG3_LAW") {
+        sec.guess_law = v;
+    }
+    if let Ok(v) = std::env::var("LEG3_CUTOFF") {
+        sec.cutoff = v;
+    }
+    let every: usize = std::env::var("LEG3_EVERY").map_or(usize::MAX, |v| v.parse().unwrap());
+    let st = if std::env::var_os("LEG3_FROM_LEG2").is_some() {
+        leg3::setup(
+            Vehicle::winged_cone(),
+            Atmosphere::default(),
+            LEG2_END,
+            &sec,
+        )
+        .unwrap()
+    } else {
+        setup_with(&sec)
+    };
+    {
+        let (j0, psi0) = forward(&st.problem, &st.guess, &[1.0; 3], st.options.method);
+        let nn = st.guess.controls.n_nodes();
+        eprintln!(
+            "guess: cost {j0:.1} lb, Psi {psi0:?}, duration {:.1} s",
+            st.guess.controls.node_time(nn - 1)
+        );
+    }
     let mut costs = vec![];
-    let mut obs = |r: &hsv_tpbvp::IterationRecord| costs.push(r.cost);
+    let mut obs = |r: &hsv_tpbvp::IterationRecord| {
+        if r.iteration.is_multiple_of(every) {
+            eprintln!(
+                "it {} cost {:.3} tau {:.2} viol {:.2e} opt {:.3e} alpha {:.2e} trust {:.2e} rej {}",
+                r.iteration,
+                r.cost,
+                r.final_time,
+                r.violation,
+                r.optimality / 1e4,
+                r.alpha,
+                r.trust,
+                r.rejections
+            );
+        }
+        costs.push(r.cost)
+    };
     let sum = leg3::solve_setup(&st, &mut obs).unwrap();
     report(&sum);
     // the cost's fall per iteration over the last 100 iterations (all stages)
@@ -560,6 +832,19 @@ fn leg3_optimality_breakdown() {
     for (i, b) in by_time.iter().enumerate() {
         eprintln!("decile {i}: {b:?}");
     }
+    // the largest inertial horizontal speed before the cutoff (the cutoff
+    // is its first crossing of V_c)
+    let mut vh_max = (0.0f64, 0.0f64);
+    for b in 0..sw.n_boundaries().saturating_sub(5) {
+        let (a, c) = p.inertial_horizontal(sw.state(b));
+        if a.hypot(c) > vh_max.0 {
+            vh_max = (a.hypot(c), sw.time(b));
+        }
+    }
+    eprintln!(
+        "largest inertial horizontal speed before the last 5 steps: {:.1} ft/s at t = {:.1} s (V_c {:.1})",
+        vh_max.0, vh_max.1, p.v_circ_ft_s
+    );
     // the flown alpha against its ceiling and the rocket throttle, every 5 s
     let mut next = 0.0;
     for b in 0..sw.n_boundaries() {
@@ -574,12 +859,16 @@ fn leg3_optimality_breakdown() {
         let mut c = [0.0; 3];
         p.inequalities(t, x, &u, 0, &mut c);
         eprintln!(
-            "t {t:6.1} s: h {:7.0} ft, Q {:7.1} psf, alpha {:6.2} deg, ceiling c {:8.3}, Phi_R {:.3}",
+            "t {t:6.1} s: h {:7.0} ft, v_h,i {:8.1} ft/s, Q {:7.1} psf, alpha {:6.2} deg, ceiling c {:8.3}, Phi_R {:.3}",
             x[0] - 20_909_723.0,
+            {
+                let (a, c) = p.inertial_horizontal(x);
+                a.hypot(c)
+            },
             p.q_and_grad(x).0,
             x[7].to_degrees(),
             c[2],
-            1.0 / (1.0 + u[2] * u[2])
+            p.rocket_throttle(&u)
         );
     }
 }

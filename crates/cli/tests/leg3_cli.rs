@@ -157,6 +157,19 @@ fn bad_leg3_fields_are_one_line_errors_without_output() {
             vec!["leg3.guess_law", "tangent, vertical"],
         ),
         (
+            Box::new(|t: String| {
+                t.replace(
+                    "rocket_throttle_map = \"sine_squared\"",
+                    "rocket_throttle_map = \"cubic\"",
+                )
+            }),
+            vec!["leg3.rocket_throttle_map", "sine_squared, seed"],
+        ),
+        (
+            Box::new(|t: String| t.replace("cutoff = \"horizontal_speed\"", "cutoff = \"apogee\"")),
+            vec!["leg3.cutoff", "horizontal_speed, energy"],
+        ),
+        (
             Box::new(|t: String| t + "\n[solver]\nmax_iterations = 3\n"),
             vec!["solver", "[leg3]"],
         ),

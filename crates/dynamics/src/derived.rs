@@ -8,8 +8,9 @@
 
 use crate::EvalContext;
 use crate::eom::{Scalar, dpart};
-use crate::forces::{air, forces_generic};
+use crate::forces::air;
 use crate::model7::{Control7, ElevonMode, Eval7, Model7, State7};
+use crate::planet::Planet;
 use crate::units::G0_FT_S2;
 use crate::vehicle_model::VehicleModel;
 
@@ -148,69 +149,85 @@ pub fn derived7<V: VehicleModel>(
     let (qd, _) = qdot7(model, x, u, ctx);
     let e = model.eval(x, u, ctx);
     let (r, lat, v1, v2, v3) = (x[0], x[2], x[3], x[4], x[5]);
-    let a = air(&o.atmosphere, o.planet.r_ref_ft, r, v1, v2, v3);
     let alpha = u[2];
-    let aero = if o.aerodynamics {
-        Some(
-            model
-                .vehicle
-                .aero(a.mach, alpha, e.delta_e_rad, &mut ctx.log),
-        )
-    } else {
-        None
-    };
-    let (fv, mdot, lift, drag, thrust) = forces_generic(
+    let b = crate::forces::breakdown(
         &model.vehicle,
-        o.engines,
-        aero.as_ref().map(|ae| (ae, [a.mach, alpha, e.delta_e_rad])),
-        &a,
+        o,
+        r,
         [v1, v2, v3],
         alpha,
+        e.delta_e_rad,
         u[0],
         u[1],
         &mut ctx.log,
     );
-    let isp = if o.engines.airbreathing {
-        model
-            .vehicle
-            .propulsion(u[0] * u[0], a.mach, a.q, &mut ctx.log)
-            .isp_s
-    } else {
-        0.0
-    };
     let vh = (v1 * v1 + v2 * v2).sqrt();
-    let vel = a.vel;
+    let vel = (v1 * v1 + v2 * v2 + v3 * v3).sqrt();
     let vhd = (v1 * e.f[3] + v2 * e.f[4]) / vh;
     let gamma_dot = (-e.f[5] * vh + v3 * vhd) / (vel * vel);
-    let w = o.planet.omega_rad_s;
-    let vi = [v1, v2 + w * r * lat.cos(), v3];
-    let vin = (vi[0] * vi[0] + vi[1] * vi[1] + vi[2] * vi[2]).sqrt();
-    let g = o.planet.gravity.accel(r, lat);
-    let m = x[6];
-    let ai = [fv[0] / m + g.g_n, fv[1] / m, fv[2] / m + g.g_d];
+    let vin = inertial_speed_ft_s(&o.planet, r, lat, [v1, v2, v3]);
     let _ = ElevonMode::Trim;
     Derived7 {
         altitude_ft: r - o.planet.r_ref_ft,
-        mach: a.mach,
-        q_psf: a.q,
+        mach: b.mach,
+        q_psf: b.q_psf,
         qdot_psf_s: qd,
         alpha_rad: alpha,
         gamma_rad: (-v3 / vh).atan(),
         psi_rad: v2.atan2(v1),
         gamma_dot_rad_s: gamma_dot,
         accel_relative_ft_s2: (v1 * e.f[3] + v2 * e.f[4] + v3 * e.f[5]) / vel,
-        accel_inertial_ft_s2: (vi[0] * ai[0] + vi[1] * ai[1] + vi[2] * ai[2]) / vin,
-        lift_lbf: lift,
-        drag_lbf: drag,
-        thrust_lbf: thrust,
-        isp_s: isp,
-        mass_flow_slug_s: -mdot,
+        accel_inertial_ft_s2: accel_inertial_ft_s2(
+            &o.planet,
+            r,
+            lat,
+            [v1, v2, v3],
+            &b.force_ned_lbf,
+            x[6],
+        ),
+        lift_lbf: b.lift_lbf,
+        drag_lbf: b.drag_lbf,
+        thrust_lbf: b.thrust_lbf,
+        isp_s: b.isp_airbreathing_s,
+        mass_flow_slug_s: b.mass_flow_slug_s,
         phi_a: u[0] * u[0],
         phi_r: 1.0 / (1.0 + u[1] * u[1]),
         delta_e_rad: e.delta_e_rad,
         inertial_speed_ft_s: vin,
         orbital_energy_ft2_s2: 0.5 * vin * vin + o.planet.gravity.potential(r, lat),
     }
+}
+
+/// Inertial speed `|v + omega x R|` [ft/s] at radius `r` \[ft\], latitude `lat`
+/// \[rad\] and Earth-relative NED velocity `v` [ft/s].
+pub fn inertial_speed_ft_s(planet: &Planet, r: f64, lat: f64, v: [f64; 3]) -> f64 {
+    let vi = [v[0], v[1] + planet.omega_rad_s * r * lat.cos(), v[2]];
+    (vi[0] * vi[0] + vi[1] * vi[1] + vi[2] * vi[2]).sqrt()
+}
+
+/// Rate of change of the inertial speed [ft/s^2] (the seed's figure V-17):
+/// the projection on the inertial velocity `v + omega x R` of the specific
+/// force plus gravity, `force_ned_lbf / m + g` (NED; `force_ned_lbf` from a
+/// [`crate::ForceBreakdown`], mass `m` \[slug\]). Shared by the 7- and
+/// 9-state histories.
+pub fn accel_inertial_ft_s2(
+    planet: &Planet,
+    r: f64,
+    lat: f64,
+    v: [f64; 3],
+    force_ned_lbf: &[f64; 3],
+    mass_slug: f64,
+) -> f64 {
+    let vi = [v[0], v[1] + planet.omega_rad_s * r * lat.cos(), v[2]];
+    let vin = (vi[0] * vi[0] + vi[1] * vi[1] + vi[2] * vi[2]).sqrt();
+    let g = planet.gravity.accel(r, lat);
+    let f = force_ned_lbf;
+    let ai = [
+        f[0] / mass_slug + g.g_n,
+        f[1] / mass_slug,
+        f[2] / mass_slug + g.g_d,
+    ];
+    (vi[0] * ai[0] + vi[1] * ai[1] + vi[2] * ai[2]) / vin
 }
 
 /// Mass flow in lbm/s from slug/s.

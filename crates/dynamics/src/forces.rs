@@ -4,6 +4,7 @@
 
 use crate::atmosphere::Atmosphere;
 use crate::eom::{Scalar, dpart};
+use crate::model7::ModelOptions;
 use crate::units::G0_FT_S2;
 use crate::vehicle::{Aero, OutOfRangeLog};
 use crate::vehicle_model::VehicleModel;
@@ -118,6 +119,109 @@ pub(crate) fn forces_generic<V: VehicleModel + ?Sized, D: Scalar>(
         drag,
         thrust,
     )
+}
+
+/// The external forces at one point of the 7- or 9-state model, split into
+/// their parts (the quantities of the seed's figures V-6..V-21): aerodynamic
+/// lift and drag (Eqs V.21-V.22 with V.26-V.28 for the 9-state model, V.73-V.75
+/// for the 7-state one), air-breathing thrust `T_a = Q C_T(Phi_a, M, Q)` with its
+/// specific impulse (Eq V.23, V.30), rocket thrust `T_R = Phi_R T_R,max`
+/// (Eqs V.31-V.32, V.92), the propellant mass flow (Eq V.35, V.81) and the
+/// resultant in the north-east-down frame (Eqs V.36-V.37, V.78-V.80: without
+/// gravity). One implementation, shared by [`crate::derived::derived7`] and
+/// [`crate::model9::Model9::forces`]; the models' translational rates are
+/// [`crate::eom::translational`] of `force_ned_lbf / m + g`.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ForceBreakdown {
+    /// Mach number of the evaluation.
+    pub mach: f64,
+    /// Dynamic pressure Q \[psf\].
+    pub q_psf: f64,
+    /// Angle of attack \[rad\].
+    pub alpha_rad: f64,
+    /// Elevon deflection of the aerodynamic lookup \[rad\].
+    pub delta_e_rad: f64,
+    /// Lift L = C_L Q S \[lbf\] (0 with aerodynamics off).
+    pub lift_lbf: f64,
+    /// Drag D = C_D Q S \[lbf\] (0 with aerodynamics off).
+    pub drag_lbf: f64,
+    /// Air-breathing thrust T_a = Q C_T \[lbf\] (0 when the engine is off).
+    pub thrust_airbreathing_lbf: f64,
+    /// Rocket thrust Phi_R T_R,max \[lbf\] (0 when the rocket is off).
+    pub thrust_rocket_lbf: f64,
+    /// Total thrust T_a + T_R \[lbf\] (along the body axis, ungimballed; the
+    /// gimbal only enters the pitching moment, Eq V.29).
+    pub thrust_lbf: f64,
+    /// Air-breathing specific impulse Isp(Phi_a, M, Q) \[s\] (0 when the engine is off).
+    pub isp_airbreathing_s: f64,
+    /// Rocket specific impulse \[s\] (0 when the rocket is off).
+    pub isp_rocket_s: f64,
+    /// Propellant mass flow `T_a/(g0 Isp_a) + T_R/(g0 Isp_R)`, positive \[slug/s\].
+    pub mass_flow_slug_s: f64,
+    /// Aerodynamic plus thrust force in the NED frame, without gravity \[lbf\]:
+    /// `(T cos(alpha) - D)` along the air-relative velocity and `(T sin(alpha) + L)`
+    /// normal to it, upwards in the vertical plane holding it.
+    pub force_ned_lbf: [f64; 3],
+}
+
+/// The force breakdown at radius `r` \[ft\], Earth-relative NED velocity `v`
+/// \[ft/s\], angle of attack `alpha`, elevon `delta_e` \[rad\] and the throttle
+/// controls `u_a` (Phi_a = u_a^2) and `u_R` (Phi_R = 1/(1 + u_R^2)).
+/// No allocation.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn breakdown<V: VehicleModel + ?Sized>(
+    veh: &V,
+    o: &ModelOptions,
+    r: f64,
+    v: [f64; 3],
+    alpha: f64,
+    delta_e: f64,
+    ua: f64,
+    ur: f64,
+    log: &mut OutOfRangeLog,
+) -> ForceBreakdown {
+    let a = air(&o.atmosphere, o.planet.r_ref_ft, r, v[0], v[1], v[2]);
+    let aero = o
+        .aerodynamics
+        .then(|| veh.aero(a.mach, alpha, delta_e, log));
+    let (fv, mdot, lift, drag, thrust) = forces_generic(
+        veh,
+        o.engines,
+        aero.as_ref().map(|ae| (ae, [a.mach, alpha, delta_e])),
+        &a,
+        v,
+        alpha,
+        ua,
+        ur,
+        log,
+    );
+    let (mut ta, mut isp_a) = (0.0, 0.0);
+    if o.engines.airbreathing {
+        let p = veh.propulsion(ua * ua, a.mach, a.q, log);
+        ta = a.q * p.ct_ft2;
+        isp_a = p.isp_s;
+    }
+    let (mut tr, mut isp_r) = (0.0, 0.0);
+    if o.engines.rocket {
+        let rk = veh.rocket();
+        tr = rk.thrust_max_lbf / (1.0 + ur * ur);
+        isp_r = rk.isp_s;
+    }
+    ForceBreakdown {
+        mach: a.mach,
+        q_psf: a.q,
+        alpha_rad: alpha,
+        delta_e_rad: delta_e,
+        lift_lbf: lift,
+        drag_lbf: drag,
+        thrust_airbreathing_lbf: ta,
+        thrust_rocket_lbf: tr,
+        thrust_lbf: thrust,
+        isp_airbreathing_s: isp_a,
+        isp_rocket_s: isp_r,
+        mass_flow_slug_s: -mdot,
+        force_ned_lbf: fv,
+    }
 }
 
 /// Gradient over the model's `N` variables.

@@ -21,7 +21,8 @@
 //! ## Map
 //! [`units`], [`atmosphere`], [`gravity`], [`planet`], [`vehicle`] (data), [`vehicle_model`]
 //! (the trait the models use, and an analytic test vehicle), [`eom`], [`trim`], [`model7`],
-//! [`model9`], [`derived`], [`fd`] (the workspace's finite-difference checker, re-exported from `hsv-fdcheck`) and [`check`] (Jacobian checks
+//! [`model9`] (with [`model9::Model9::forces`], the public [`ForceBreakdown`]: lift, drag,
+//! thrusts, Isp, mass flow), [`derived`], [`fd`] (the workspace's finite-difference checker, re-exported from `hsv-fdcheck`) and [`check`] (Jacobian checks
 //! against finite differences and num-dual).
 pub mod atmosphere;
 pub mod check;
@@ -42,4 +43,4 @@ pub mod vehicle;
 pub mod vehicle_model;
 
 pub use context::{EvalContext, NoTrimReport, TrimStats};
-pub use forces::Engines;
+pub use forces::{Engines, ForceBreakdown};

@@ -13,6 +13,7 @@ use nalgebra::{SMatrix, SVector};
 
 use crate::EvalContext;
 use crate::eom::{Scalar, dpart, translational, translational_partials};
+use crate::forces::ForceBreakdown;
 use crate::forces::{G, Idx, air, air_grad, comb, forces_generic, forces_grad, lift3};
 use crate::model7::ModelOptions;
 use crate::units::G0_FT_S2;
@@ -120,6 +121,28 @@ impl<V: VehicleModel> Model9<V> {
             o.planet.omega_rad_s,
         );
         [t[0], t[1], t[2], t[3], t[4], t[5], q, mq / iyy, mdot]
+    }
+
+    /// The forces at `(x, u)` split into lift, drag, air-breathing and rocket
+    /// thrust, Isp and mass flow ([`ForceBreakdown`]; Eqs V.21-V.23, V.30-V.37),
+    /// with `alpha = theta - gamma` (Eqs V.24-V.25) and the elevon `u[2]`: the
+    /// same forces [`Model9::f`] integrates, whose translational rows are
+    /// [`crate::eom::translational`] of `force_ned_lbf / m + g` and whose mass
+    /// row is `-mass_flow_slug_s`. No allocation.
+    pub fn forces(&self, x: &State9, u: &Control9, ctx: &mut EvalContext) -> ForceBreakdown {
+        let (v1, v2, v3) = (x[3], x[4], x[5]);
+        let alpha = x[6] - (-v3 / (v1 * v1 + v2 * v2).sqrt()).atan();
+        crate::forces::breakdown(
+            &self.vehicle,
+            &self.options,
+            x[0],
+            [v1, v2, v3],
+            alpha,
+            u[2],
+            u[0],
+            u[1],
+            &mut ctx.log,
+        )
     }
 
     /// f(x, u) [Eq V.19].

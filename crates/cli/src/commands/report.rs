@@ -5,7 +5,10 @@
 //! default, the embedded winged-cone (`data/winged-cone/vehicle.toml`), the
 //! vehicle the shipped leg configs fly. `hsv solve -o` also stores the
 //! report, made with the vehicle the solve used, in the file's summary
-//! (`extra.gnc_report`).
+//! (`extra.gnc_report`), for the legs and for the 9-state full trajectory
+//! (`hsv solve --full CFG -o full.mcap`; `hsv report full.mcap` reads it the
+//! same way: flown elevon and its command against the limits, pitch rate and
+//! pitch acceleration from their channels).
 
 use std::io::Write;
 use std::path::PathBuf;

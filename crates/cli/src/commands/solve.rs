@@ -35,7 +35,11 @@
 //! the current (best accepted) iterate marked `interrupted`, its history is
 //! written, the summary is printed with `interrupted: true`, and the command
 //! fails with a one-line `interrupted: ...` message; the binary then exits
-//! with status [`EXIT_INTERRUPTED`] (130 = 128 + SIGINT).
+//! with status [`EXIT_INTERRUPTED`] (130 = 128 + SIGINT). A Ctrl-C while a
+//! config is still solving its previous leg on the way (leg 1 of a leg-2 or
+//! leg-3 config) reports that leg instead: its best iterate's history goes to
+//! the `-o` path (summary `source` = `leg 1`), its summary is printed with
+//! `interrupted: true` and `not_started_leg`, and the message says so.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -279,7 +283,16 @@ pub fn solve_leg(
     if cfg.leg == 3 {
         return solve_leg3(&cfg, config_text, output, observer);
     }
-    let (setup, sum) = crate::legs::solve_config_with_setup(cfg, observer)?;
+    let (setup, sum) = match crate::legs::solve_config_with_setup(cfg, observer) {
+        Ok(v) => v,
+        Err(LegError::PreviousInterrupted {
+            next,
+            setup,
+            summary,
+            ..
+        }) => return previous_interrupted(*setup, *summary, next, output),
+        Err(e) => return Err(e.into()),
+    };
     let interrupted = sum.solution.interrupted;
     let written = output.map(|p| p.display().to_string());
     let mut json = leg_json(&sum, written.as_deref());
@@ -297,6 +310,34 @@ pub fn solve_leg(
     })
 }
 
+/// A previous leg stopped by the observer (Ctrl-C) while a config solved it
+/// on the way ([`LegError::PreviousInterrupted`]): reported as a run of its
+/// own, its best iterate's history written to `output` (the path asked for
+/// the later leg; the summary's `source` names the leg it holds), its
+/// `--json` object with `interrupted: true` and `not_started_leg` (the leg
+/// that was asked for and never started).
+fn previous_interrupted(
+    setup: crate::legs::LegSetup,
+    sum: LegSummary,
+    next: u32,
+    output: Option<&Path>,
+) -> Result<LegRun, RunError> {
+    let written = output.map(|p| p.display().to_string());
+    let mut json = leg_json(&sum, written.as_deref());
+    json["not_started_leg"] = json!(next);
+    // echo the config that leg was solved from
+    let text = std::fs::read_to_string(&setup.config.file).unwrap_or_default();
+    let mut history =
+        crate::legs::history(&setup.problem, &sum, &text).map_err(|e| output_error(output, e))?;
+    finish_history(&mut history, &json, output)?;
+    Ok(LegRun {
+        interrupted: sum.solution.interrupted,
+        summary: LegOutcome::Leg(Box::new(sum)),
+        json,
+        history,
+    })
+}
+
 /// Leg 3 of [`solve_leg`] ([`crate::legs::leg3::solve_config_with_setup`],
 /// [`crate::legs::leg3::history`]).
 fn solve_leg3(
@@ -305,7 +346,16 @@ fn solve_leg3(
     output: Option<&Path>,
     observer: &mut dyn Observer,
 ) -> Result<LegRun, RunError> {
-    let (setup, sum) = crate::legs::leg3::solve_config_with_setup(cfg, observer)?;
+    let (setup, sum) = match crate::legs::leg3::solve_config_with_setup(cfg, observer) {
+        Ok(v) => v,
+        Err(LegError::PreviousInterrupted {
+            next,
+            setup,
+            summary,
+            ..
+        }) => return previous_interrupted(*setup, *summary, next, output),
+        Err(e) => return Err(e.into()),
+    };
     let interrupted = sum.solution.interrupted;
     let written = output.map(|p| p.display().to_string());
     let mut json = leg3_json(&setup.problem, &sum, written.as_deref());
@@ -703,6 +753,22 @@ fn run_leg(leg: u32, args: &SolveArgs, out: &mut dyn Write) -> Result<(), CliErr
         }
     }
     if run.interrupted {
+        if let LegOutcome::Leg(s) = &run.summary
+            && s.leg != leg
+        {
+            // stopped while the previous leg was solved on the way
+            return Err(CliError::Invalid(format!(
+                "interrupted: solve --leg {leg} stopped by Ctrl-C while solving leg {} on the way, after {} iterations of leg {}; leg {leg} not started; leg {}'s best iterate reported{}",
+                s.leg,
+                s.iterations,
+                s.leg,
+                s.leg,
+                args.output.as_ref().map_or(String::new(), |p| format!(
+                    ", its history written to {}",
+                    p.display()
+                ))
+            )));
+        }
         return Err(interrupted_message(
             &format!("solve --leg {leg}"),
             run.summary.iterations(),

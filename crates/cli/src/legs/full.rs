@@ -1,16 +1,18 @@
 //! The full trajectory on the nine-state model (seed V.B.2, issue 5): the
 //! elevon and the rocket gimbal as controls, pitch dynamics, started from the
 //! legs joined together. Problem: [`problem::FullProblem`] (state, loops,
-//! costs). This module holds the `[full]` configuration, the initial guess
-//! from the joined legs, the solve, the summary (the `--json` keys) and the
-//! MCAP history. Formulation, gain derivation and measured results:
-//! docs/LEGS.md, section "Full trajectory".
+//! costs). This module holds the `[full]` configuration, the joined legs,
+//! the initial guess (the legs' controls against time through the problem's
+//! loops), the solve and the summary (the `--json` keys); the channels and
+//! the MCAP history are in [`channels`]. Formulation, gain derivation and
+//! measured results: docs/LEGS.md, section "Full trajectory".
 //!
-//! Implemented target: legs 1 and 2 joined (takeoff to 20,000 ft/s with
-//! `Psi = (Q - Q_D, dQ/dt)`, air-breathing only). The problem also carries
-//! the orbit target with the two switch times ([`problem::Target::Orbit`]),
-//! but no guess through leg 3 is built here yet.
+//! Targets: a leg-2 `legs_config` joins legs 1 and 2 (takeoff to 20,000
+//! ft/s with `Psi = (Q - Q_D, dQ/dt)`, air-breathing only); a leg-3 one joins
+//! legs 1-3 to its orbit ([`problem::Target::Orbit`], rocket ignition and
+//! air-breathing shutdown as switch times).
 
+pub mod channels;
 pub mod problem;
 
 use std::path::{Path, PathBuf};
@@ -22,8 +24,10 @@ use hsv_tpbvp::{
 };
 use serde::Deserialize;
 
+use super::leg3::RocketThrottleMap;
 use crate::config::{ConfigError, LegConfig};
 use crate::histories::ChannelSource;
+pub use channels::{DERIVED, STATES, history};
 pub use problem::{FullProblem, Loop, M, N, Target};
 
 /// A full-trajectory configuration file (`hsv solve --full CFG`).
@@ -47,8 +51,12 @@ pub struct FullConfig {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FullSection {
-    /// Leg-2 configuration (relative to this file), solved with its leg 1 on
-    /// the way: vehicle, atmosphere, initial state and the guess come from it.
+    /// Leg-2 or leg-3 configuration (relative to this file), solved with its
+    /// earlier legs on the way: vehicle, atmosphere, initial state and the
+    /// guess come from it. A leg-2 config gives the target "legs 1-2 joined"
+    /// (cutoff `v_target_ft_s`, `Psi = (Q - Q_D, dQ/dt)`); a leg-3 config the
+    /// orbit of its `[leg3]` (switch times `t_ign <= t_off`, cutoff at the
+    /// circular speed, `Psi = (r - r_targ, v3)`).
     pub legs_config: String,
     /// Cutoff air-relative speed of the joined legs 1-2 [ft/s].
     #[serde(default = "d_vt")]
@@ -83,6 +91,32 @@ pub struct FullSection {
     /// Air-relative speed where the Q-hold blend reaches 1 [ft/s].
     #[serde(default = "d_b1")]
     pub q_hold_blend_end_ft_s: f64,
+    /// Gimbal loop (rocket phases): gimbal per alpha error k_Ra [deg/deg].
+    #[serde(default = "d_ka")]
+    pub gimbal_k_alpha_deg_per_deg: f64,
+    /// Gimbal loop: gimbal per pitch rate k_Rq [deg/(deg/s)].
+    #[serde(default = "d_gkq")]
+    pub gimbal_k_q_deg_per_deg_s: f64,
+    /// Dynamic pressure Q0 of the elevon loop's fade-out \[psf\]: the elevon
+    /// command is scaled by `Q/(Q + Q0)`, so that it goes to zero where the
+    /// elevon has no authority (0: no fade).
+    #[serde(default = "d_fade")]
+    pub elevon_fade_q_psf: f64,
+    /// Reaction-control pitch authority in the rocket phases [deg/s^2],
+    /// commanded by the gimbal loop (attitude control where neither the
+    /// elevon (Q ~ 0) nor the gimbal (rocket throttled down) has authority;
+    /// its propellant is not modelled). 0: none.
+    #[serde(default = "d_rcs")]
+    pub rcs_pitch_accel_deg_s2: f64,
+    /// Orbit target: constraint scale (tolerance) of r - r_targ \[ft\].
+    #[serde(default = "d_tr")]
+    pub tol_radius_ft: f64,
+    /// Orbit target: constraint scale (tolerance) of v3 [ft/s].
+    #[serde(default = "d_tv3")]
+    pub tol_v_down_ft_s: f64,
+    /// Orbit target: switch-time reference size \[s\] (trust region, weighting).
+    #[serde(default = "d_tsref")]
+    pub switch_time_ref_s: f64,
     /// Initial penalty gain K of Eq V.58 (and of the other bounds) [lb/(psf^2 s)].
     #[serde(default = "d_one")]
     pub k_q_initial_lb_per_psf2_s: f64,
@@ -125,12 +159,29 @@ pub struct FullSection {
     /// L-BFGS memory (0: steepest descent).
     #[serde(default)]
     pub quasi_newton: usize,
+    /// Restarts from the best iterate (fresh step control) after a
+    /// step-control failure, within `max_iterations` [-].
+    #[serde(default = "d_restarts")]
+    pub restarts: usize,
     /// Reference size of the throttle controls (trust region, weighting) [-].
     #[serde(default = "d_sth")]
     pub scale_throttle_control: f64,
     /// Reference size of the alpha feed-forward \[deg\].
     #[serde(default = "d_sal")]
     pub scale_alpha_deg: f64,
+    /// Map of the rocket throttle control: `sine_squared` (default, as leg
+    /// 3's: `Phi_R = sin^2 w_R`, coast and full thrust at finite control) or
+    /// `seed` (Eq V.92, `Phi_R = 1/(1 + u_R^2)`).
+    #[serde(default = "d_map")]
+    pub rocket_throttle_map: String,
+    /// Reference size of the rocket throttle control `u_R` [-]; default
+    /// `scale_throttle_control`.
+    #[serde(default)]
+    pub scale_rocket_control: Option<f64>,
+    /// Reference size of the gimbal feed-forward \[deg\]; default
+    /// `scale_alpha_deg`.
+    #[serde(default)]
+    pub scale_gimbal_deg: Option<f64>,
     /// Forward integration gives up beyond this time \[s\].
     #[serde(default = "d_tmax")]
     pub max_time_s: f64,
@@ -138,6 +189,30 @@ pub struct FullSection {
 
 fn d_vt() -> f64 {
     20_000.0
+}
+fn d_rcs() -> f64 {
+    2.0
+}
+fn d_fade() -> f64 {
+    10.0
+}
+fn d_map() -> String {
+    "sine_squared".into()
+}
+fn d_restarts() -> usize {
+    5
+}
+fn d_gkq() -> f64 {
+    3.0
+}
+fn d_tr() -> f64 {
+    10.0
+}
+fn d_tv3() -> f64 {
+    0.1
+}
+fn d_tsref() -> f64 {
+    10.0
 }
 fn d_q() -> f64 {
     1000.0
@@ -241,6 +316,28 @@ impl FullSection {
             0.0,
             100.0,
         )?;
+        range(
+            "gimbal_k_alpha_deg_per_deg",
+            self.gimbal_k_alpha_deg_per_deg,
+            0.0,
+            100.0,
+        )?;
+        range(
+            "gimbal_k_q_deg_per_deg_s",
+            self.gimbal_k_q_deg_per_deg_s,
+            0.0,
+            100.0,
+        )?;
+        range("elevon_fade_q_psf", self.elevon_fade_q_psf, 0.0, 1000.0)?;
+        range(
+            "rcs_pitch_accel_deg_s2",
+            self.rcs_pitch_accel_deg_s2,
+            0.0,
+            100.0,
+        )?;
+        range("tol_radius_ft", self.tol_radius_ft, 1e-3, 1e5)?;
+        range("tol_v_down_ft_s", self.tol_v_down_ft_s, 1e-5, 1e3)?;
+        range("switch_time_ref_s", self.switch_time_ref_s, 1e-3, 1e4)?;
         range("elevon_lag_s", self.elevon_lag_s, 0.01, 10.0)?;
         range("throttle_lag_s", self.throttle_lag_s, 0.05, 60.0)?;
         range("q_hold_lag_s", self.q_hold_lag_s, 0.05, 60.0)?;
@@ -294,6 +391,7 @@ impl FullSection {
         range("tol_qdot_psf_s", self.tol_qdot_psf_s, 1e-6, 100.0)?;
         range("tol_optimality", self.tol_optimality, 1e-14, 1.0)?;
         count("quasi_newton", self.quasi_newton, 0, 1000)?;
+        count("restarts", self.restarts, 0, 1000)?;
         range(
             "scale_throttle_control",
             self.scale_throttle_control,
@@ -301,6 +399,22 @@ impl FullSection {
             10.0,
         )?;
         range("scale_alpha_deg", self.scale_alpha_deg, 1e-6, 90.0)?;
+        if RocketThrottleMap::parse(&self.rocket_throttle_map).is_none() {
+            return Err(ConfigError::Invalid {
+                file: file.into(),
+                field: "full.rocket_throttle_map".into(),
+                message: format!(
+                    "`{}`: allowed `sine_squared` or `seed`",
+                    self.rocket_throttle_map
+                ),
+            });
+        }
+        if let Some(v) = self.scale_rocket_control {
+            range("scale_rocket_control", v, 1e-6, 10.0)?;
+        }
+        if let Some(v) = self.scale_gimbal_deg {
+            range("scale_gimbal_deg", v, 1e-6, 90.0)?;
+        }
         range("max_time_s", self.max_time_s, 10.0, 1e5)?;
         Ok(())
     }
@@ -316,6 +430,10 @@ impl FullSection {
             q_hold_kp: deg_to_rad(self.q_hold_kp_deg_per_psf),
             q_hold_kd: deg_to_rad(self.q_hold_kd_deg_per_psf_s),
             q_hold_blend_ft_s: [self.q_hold_blend_start_ft_s, self.q_hold_blend_end_ft_s],
+            gimbal_k_alpha: self.gimbal_k_alpha_deg_per_deg,
+            gimbal_k_q_s: self.gimbal_k_q_deg_per_deg_s,
+            elevon_fade_q_psf: self.elevon_fade_q_psf,
+            rcs_pitch_accel_rad_s2: deg_to_rad(self.rcs_pitch_accel_deg_s2),
         }
     }
 }
@@ -396,12 +514,28 @@ pub struct JoinedLegs {
     pub x: Vec<[f64; 9]>,
     /// Commanded throttle control [-].
     pub throttle_command: Vec<f64>,
+    /// The legs' alpha feed-forward control `u_alpha` \[rad\] (the alpha
+    /// command without the legs' dynamic-pressure hold term).
+    pub alpha_feedforward_rad: Vec<f64>,
+    /// [`JoinedLegs::alpha_feedforward_rad`] through the legs' first-order
+    /// alpha lag (exact for the piecewise-linear history), started at the
+    /// legs' initial alpha \[rad\]: the part of the legs' flown alpha that
+    /// does not come from the hold.
+    pub alpha_feedforward_lagged_rad: Vec<f64>,
     /// Trim elevon \[rad\].
     pub elevon_rad: Vec<f64>,
     /// Pitch attitude theta = alpha + gamma \[rad\].
     pub theta_rad: Vec<f64>,
     /// Pitch rate d theta/dt [rad/s] (central differences).
     pub q_rad_s: Vec<f64>,
+    /// Rocket throttle Phi_R (0 where the legs have no rocket) [-].
+    pub rocket_throttle: Vec<f64>,
+    /// Rocket ignition and air-breathing shutdown [s from takeoff], when
+    /// leg 3 is joined.
+    pub switch_times_s: Option<[f64; 2]>,
+    /// The orbit of the joined leg 3: target radius \[ft\] and circular speed
+    /// [ft/s].
+    pub orbit: Option<(f64, f64)>,
     /// Propellant of each leg \[lb\].
     pub leg_propellant_lb: Vec<f64>,
     /// Time of the leg joints \[s\].
@@ -422,9 +556,14 @@ impl JoinedLegs {
             t: vec![],
             x: vec![],
             throttle_command: vec![],
+            alpha_feedforward_rad: vec![],
+            alpha_feedforward_lagged_rad: vec![],
             elevon_rad: vec![],
             theta_rad: vec![],
             q_rad_s: vec![],
+            rocket_throttle: vec![],
+            switch_times_s: None,
+            orbit: None,
             leg_propellant_lb: vec![],
             joints_s: vec![],
         };
@@ -445,6 +584,8 @@ impl JoinedLegs {
                 j.t.push(t0 + s.times[b]);
                 j.x.push(xa);
                 j.throttle_command.push(u[0]);
+                j.alpha_feedforward_rad.push(u[1]);
+                j.rocket_throttle.push(ROCKET_OFF);
                 j.elevon_rad.push(deg_to_rad(d[ide]));
                 j.theta_rad.push(x[7] + FullProblem::gamma(x));
             }
@@ -452,7 +593,78 @@ impl JoinedLegs {
             j.joints_s.push(t0);
             j.leg_propellant_lb.push(leg.propellant_lb);
         }
+        j.finish(p.lag_s);
+        j
+    }
+
+    /// Append leg 3 (it starts where the joined legs end) with its problem
+    /// (the trim elevon channel, the orbit) and alpha lag \[s\].
+    pub fn push_leg3(
+        &mut self,
+        l3: &super::leg3::Leg3Summary,
+        p3: &super::leg3::Leg3Problem,
+        lag_s: f64,
+    ) {
+        let names = p3.derived_names();
+        let ide = names
+            .iter()
+            .position(|n| n == "elevon_deg")
+            .expect("leg 3 has an elevon channel");
+        let mut d = vec![0.0; names.len()];
+        let s = &l3.solution;
+        let nb = s.times.len();
+        let m = s.control_values.len() / nb.max(1);
+        let t0 = self.duration_s();
+        let [t_ign, t_off] = l3.switch_times_s;
+        for b in 1..nb {
+            let x = &s.states[b * 9..b * 9 + 9];
+            let u = &s.control_values[b * m..b * m + m];
+            let t = s.times[b];
+            let phase = usize::from(t >= t_ign) + usize::from(t >= t_off);
+            let _ = p3.derived(t, x, u, phase, &mut d);
+            let mut xa = [0.0; 9];
+            xa.copy_from_slice(x);
+            self.t.push(t0 + t);
+            self.x.push(xa);
+            self.throttle_command.push(u[0]);
+            self.alpha_feedforward_rad.push(u[1]);
+            self.rocket_throttle.push(p3.rocket_throttle(u));
+            self.elevon_rad.push(deg_to_rad(d[ide]));
+            self.theta_rad.push(x[7] + FullProblem::gamma(x));
+        }
+        // before the ignition the rocket control does not act; give it leg 3's
+        // first value, so that an earlier ignition starts from that throttle
+        if nb > 1 {
+            let u_r = p3.rocket_throttle(&s.control_values[m..2 * m]);
+            for v in self.rocket_throttle.iter_mut() {
+                if *v == ROCKET_OFF {
+                    *v = u_r;
+                }
+            }
+        }
+        self.switch_times_s = Some([t0 + t_ign, t0 + t_off]);
+        self.orbit = Some((p3.r_target_ft, p3.v_circ_ft_s));
+        self.joints_s.push(t0 + s.final_time);
+        self.leg_propellant_lb.push(l3.propellant_lb);
+        self.finish(lag_s);
+    }
+
+    /// The lagged alpha feed-forward and the pitch rate from the joined points.
+    fn finish(&mut self, lag: f64) {
+        let j = self;
+        j.alpha_feedforward_lagged_rad.clear();
         let n = j.t.len();
+        // y' = (u - y)/T with u linear over each interval:
+        // y(t_b) = u_b - T s + (y_a - u_a + T s) exp(-h/T), s the slope
+        let mut y = j.x.first().map_or(0.0, |x| x[7]);
+        j.alpha_feedforward_lagged_rad.push(y);
+        for i in 1..n {
+            let h = j.t[i] - j.t[i - 1];
+            let (ua, ub) = (j.alpha_feedforward_rad[i - 1], j.alpha_feedforward_rad[i]);
+            let sl = if h > 0.0 { (ub - ua) / h } else { 0.0 };
+            y = ub - lag * sl + (y - ua + lag * sl) * (-h / lag).exp();
+            j.alpha_feedforward_lagged_rad.push(y);
+        }
         j.q_rad_s = (0..n)
             .map(|i| {
                 let (a, b) = (i.saturating_sub(1), (i + 1).min(n - 1));
@@ -463,7 +675,6 @@ impl JoinedLegs {
                 }
             })
             .collect();
-        j
     }
 
     /// Linear interpolation weights `(i, w)` at time `t` (clamped).
@@ -510,6 +721,13 @@ impl JoinedLegs {
         )
     }
 
+    /// The rocket throttle Phi_R at time `t` (linear, clamped).
+    pub fn rocket_throttle_at(&self, t: f64) -> f64 {
+        let (i, w) = self.locate(t);
+        let v = &self.rocket_throttle;
+        v[i] + w * (v[i + 1] - v[i])
+    }
+
     /// Total propellant of the joined legs \[lb\].
     pub fn propellant_lb(&self) -> f64 {
         self.leg_propellant_lb.iter().sum()
@@ -528,117 +746,120 @@ pub fn initial_state(j: &JoinedLegs) -> [f64; N] {
 }
 
 impl JoinedLegs {
-    /// The reference (as [`JoinedLegs::reference`]) where the legs' air-relative
-    /// speed is `v` (on the running maximum of the speed history, clamped).
-    pub fn reference_at_speed(&self, v: f64) -> ([f64; N], f64) {
-        let mut vmax = f64::NEG_INFINITY;
-        let speeds: Vec<f64> = self
-            .x
-            .iter()
-            .map(|x| {
-                vmax = vmax.max((x[3] * x[3] + x[4] * x[4] + x[5] * x[5]).sqrt());
-                vmax
-            })
-            .collect();
-        let n = speeds.len();
-        let i = speeds.partition_point(|&s| s <= v).clamp(1, n - 1) - 1;
-        let w = ((v - speeds[i]) / (speeds[i + 1] - speeds[i]).max(1e-9)).clamp(0.0, 1.0);
-        self.reference(self.t[i] + w * (self.t[i + 1] - self.t[i]))
+    /// The legs' lagged alpha feed-forward at time `t` \[rad\]
+    /// (linear interpolation, clamped).
+    pub fn alpha_feedforward_lagged(&self, t: f64) -> f64 {
+        let (i, w) = self.locate(t);
+        let v = &self.alpha_feedforward_lagged_rad;
+        v[i] + w * (v[i + 1] - v[i])
     }
 }
 
-/// Altitude-tracking bandwidth of the guess's flight [rad/s].
-const GUESS_TRACK_W: f64 = 0.3;
-/// Altitude-tracking damping of the guess's flight [-].
-const GUESS_TRACK_ZETA: f64 = 0.8;
-/// Largest alpha correction of the guess's altitude tracking \[rad\] (5 deg).
-const GUESS_TRACK_MAX_RAD: f64 = 5.0 * std::f64::consts::PI / 180.0;
+/// Rocket throttle where no leg has a rocket.
+const ROCKET_OFF: f64 = 0.0;
 
-/// The guess's commands at state `x`, from the legs at the same air-relative
-/// speed: the legs' throttle command, rocket off (`u_R` large: Phi_R = 1e-4;
-/// zero gimbal), and the alpha command that makes the pitch loop command the
-/// legs' trim elevon at the legs' alpha (`alpha + (delta_trim + k_q q)/k_alpha`),
-/// corrected toward the legs' altitude at that speed (a second-order tracking
-/// law through the model's own `dh''/dtheta`: at a given speed this tracks the
-/// legs' Q), returned as the loop's feed-forward `u_alpha = alpha_c - a_h`
-/// (so the hold changes nothing on this flight).
-pub fn guess_controls(p: &FullProblem, j: &JoinedLegs, x: &[f64]) -> [f64; M] {
-    let v = (x[3] * x[3] + x[4] * x[4] + x[5] * x[5]).sqrt();
-    let (xr, uac) = j.reference_at_speed(v);
+/// Time added to the legs' duration for the guess's control history \[s\]
+/// (the history holds its last value beyond it; the sweep stops at the cutoff).
+const GUESS_MARGIN_S: f64 = 60.0;
+
+/// The guess's controls at time `t` [s from takeoff]: the legs' own control
+/// history played against time through the full problem's loops.
+///
+/// * throttle command `u_a,c(t)`: the legs' (same lag);
+/// * rocket off (`u_R` = 100: Phi_R = 1e-4), zero gimbal;
+/// * alpha feed-forward `u_alpha(t) = L[u_alpha,legs](t) + (delta_trim(t) +
+///   k_q q(t))/k_alpha`: the legs' feed-forward through their 2 s alpha lag
+///   (the pitch loop has no such lag; the legs' lag on the hold term is the
+///   full problem's `a_h` state), plus the loop's steady-state alpha offset
+///   that makes it command the legs' trim elevon at the legs' alpha and pitch
+///   rate (`delta_c = k_alpha (alpha_c - alpha) - k_q q`).
+///
+/// Every feedback (pitch loop, Q hold) is inside the problem's dynamics, so
+/// the solver's first forward sweep is the guess's flight itself. On the legs'
+/// trajectory the full problem's translational rates equal the legs' (the
+/// 9-state model at the trim elevon is the 7-state model), so the flight
+/// follows the legs up to the pitch loop's transients and the open-loop
+/// leg-1 part (no hold below `q_hold_blend_ft_s`).
+pub fn guess_controls(p: &FullProblem, j: &JoinedLegs, t: f64) -> [f64; M] {
+    let (xr, uac) = j.reference(t);
     let g = &p.gains;
-    let mut u = [uac, 100.0, 0.0, 0.0];
-    let base = FullProblem::alpha(&xr) + (xr[10] + g.k_q_s * xr[7]) / g.k_alpha;
-    let (x9, u9) = FullProblem::split(x, &u);
-    let e = p.with_ctx(|ctx| p.model(0).eval(&x9, &u9, ctx));
-    // h'' = -v3', so dh''/dtheta = -d(v3')/dtheta (lift and thrust normal force)
-    let c = (-e.fx[(5, 6)]).max(1.0);
-    let w = GUESS_TRACK_W;
-    let dh = xr[0] - x[0];
-    let dhdot = -xr[5] + x[5];
-    let da = ((w * w * dh + 2.0 * GUESS_TRACK_ZETA * w * dhdot) / c)
-        .clamp(-GUESS_TRACK_MAX_RAD, GUESS_TRACK_MAX_RAD);
-    u[2] = base + da - x[11];
-    u
+    // the legs' trim within the elevon's limits (in thin air the gimbal
+    // loop takes what the elevon cannot give)
+    let [lo, hi] = p.delta_e_limits_rad;
+    // ... and faded out below GUESS_ELEVON_FADE_PSF: in thin air the 7-state
+    // trim (Cm = 0 whatever Q) means nothing, the gimbal holds the attitude
+    let fade = (p.q_and_grad(&xr).0 / GUESS_ELEVON_FADE_PSF).min(1.0);
+    let de = xr[10].clamp(GUESS_ELEVON_MARGIN * lo, GUESS_ELEVON_MARGIN * hi) * fade;
+    // the loop's command before its own fade w(Q) = Q/(Q + Q0)
+    let (w, _) = p.elevon_fade(p.q_and_grad(&xr).0);
+    let offset = (de / w.max(1e-3) + g.k_q_s * xr[7]) / g.k_alpha;
+    let phi_r = j.rocket_throttle_at(t);
+    let u_r_model = p.rocket_map.model_u_r(p.rocket_map.control(phi_r)).0;
+    // the gimbal that trims what the elevon cannot (the legs' 7-state trim
+    // clamps at the elevon limits and has no rocket moment): the pitching
+    // moment is affine in sin(delta_R) (Eq V.29), solved from two
+    // evaluations at the legs' state with the clamped elevon
+    let phase = match j.switch_times_s {
+        Some([t_ign, t_off]) if p.n_switches() == 2 => {
+            usize::from(t >= t_ign) + usize::from(t >= t_off)
+        }
+        _ => 0,
+    };
+    let mut trim_gimbal = 0.0;
+    if p.gimbal_loop_on(phase) {
+        let x9 = hsv_dynamics::model9::State9::from_column_slice(&xr[..9]);
+        let moment = |dr: f64| {
+            let u9 = hsv_dynamics::model9::Control9::new(xr[9], u_r_model, de, dr);
+            p.with_ctx(|ctx| p.model(phase).eval(&x9, &u9, ctx).moment_ftlbf)
+        };
+        let (m0, m1) = (moment(0.0), moment(GIMBAL_PROBE_RAD));
+        let k = (m1 - m0) / GIMBAL_PROBE_RAD.sin();
+        let lim = (GUESS_GIMBAL_MARGIN * p.gimbal_max_rad).sin();
+        if k.abs() > 0.0 {
+            trim_gimbal = (-m0 / k).clamp(-lim, lim).asin();
+        }
+    }
+    // the command that the gimbal's limit L tanh(./L) turns into that trim
+    let trim_command = p.gimbal_max_rad * (trim_gimbal / p.gimbal_max_rad).atanh();
+    // gimbal feed-forward: that trim, less the gimbal loop's share of the
+    // alpha offset (so the loop commands exactly the trim on the legs' flight)
+    let gimbal = trim_command - g.gimbal_k_alpha * offset + g.gimbal_k_q_s * xr[7];
+    [
+        uac,
+        p.rocket_map.control(phi_r),
+        j.alpha_feedforward_lagged(t) + offset,
+        gimbal,
+    ]
 }
 
-/// The guess: [`guess_controls`] flown through the problem's dynamics (RK4 at
-/// `dt`, commands held over each step) to the cutoff; the command history
-/// becomes `intervals` uniform control nodes.
-pub fn build_guess(
-    p: &FullProblem,
-    j: &JoinedLegs,
-    intervals: usize,
-    dt: f64,
-) -> Result<Guess, String> {
-    let mut x = p.x0;
-    let mut t = 0.0;
-    let mut hist: Vec<[f64; M]> = Vec::new();
-    loop {
-        let u = guess_controls(p, j, &x);
-        hist.push(u);
-        if p.cutoff(t, &x) >= 0.0 {
-            break;
-        }
-        if t > p.max_time_s || x.iter().any(|v| !v.is_finite()) {
-            return Err(format!(
-                "the joined legs replayed through the 9-state model do not reach the cutoff (t = {t:.1} s, altitude {:.0} ft, speed {:.1} ft/s)",
-                x[0] - p.models[0].options.planet.r_ref_ft,
-                (x[3] * x[3] + x[4] * x[4] + x[5] * x[5]).sqrt()
-            ));
-        }
-        let mut k = [[0.0; N]; 4];
-        let mut y = [0.0; N];
-        let stages = [0.0, 0.5, 0.5, 1.0];
-        for st in 0..4 {
-            for i in 0..N {
-                y[i] = if st == 0 {
-                    x[i]
-                } else {
-                    x[i] + stages[st] * dt * k[st - 1][i]
-                };
-            }
-            p.dynamics(t + stages[st] * dt, &y, &u, 0, &mut k[st]);
-        }
-        for i in 0..N {
-            x[i] += dt / 6.0 * (k[0][i] + 2.0 * k[1][i] + 2.0 * k[2][i] + k[3][i]);
-        }
-        t += dt;
-    }
-    let t_f = t.max(dt);
-    let interp = |tt: f64, u: &mut [f64]| {
-        let sidx = (tt / dt).clamp(0.0, (hist.len() - 1) as f64);
-        let i0 = (sidx.floor() as usize).min(hist.len() - 1);
-        let i1 = (i0 + 1).min(hist.len() - 1);
-        let w = sidx - i0 as f64;
-        for c in 0..M {
-            u[c] = hist[i0][c] + w * (hist[i1][c] - hist[i0][c]);
-        }
-    };
-    Ok(Guess {
-        controls: ControlHistory::uniform(M, t_f, intervals, interp),
-        switches: vec![0.0; p.n_switches()],
+/// Dynamic pressure below which the guess's elevon fades to zero \[psf\].
+const GUESS_ELEVON_FADE_PSF: f64 = 100.0;
+/// Gimbal probe of the guess's trim \[rad\].
+const GIMBAL_PROBE_RAD: f64 = 0.01;
+/// Dynamic pressure above which the guess's flight must keep |alpha| < 1 rad \[psf\].
+const GUESS_ALPHA_CHECK_Q_PSF: f64 = 10.0;
+/// Share of the gimbal limit the guess's trim may use [-].
+const GUESS_GIMBAL_MARGIN: f64 = 0.9;
+/// Share of the elevon limits the guess's trim may use (the rest of the
+/// pitching moment from the gimbal, so the pitch loop's transients stay
+/// inside the limits) [-].
+const GUESS_ELEVON_MARGIN: f64 = 0.9;
+
+/// The guess: [`guess_controls`] on `intervals` uniform control nodes over
+/// the legs' duration plus a margin; the solver's sweep runs it to the cutoff.
+pub fn build_guess(p: &FullProblem, j: &JoinedLegs, intervals: usize) -> Guess {
+    let t_end = j.duration_s() + GUESS_MARGIN_S;
+    let n = ((intervals as f64) * t_end / j.duration_s().max(1.0)).ceil() as usize;
+    Guess {
+        controls: ControlHistory::uniform(M, t_end, n.max(1), |t, u: &mut [f64]| {
+            u.copy_from_slice(&guess_controls(p, j, t))
+        }),
+        switches: match (p.n_switches(), j.switch_times_s) {
+            (2, Some(sw)) => sw.to_vec(),
+            (n, _) => vec![0.0; n],
+        },
         params: vec![],
-    })
+    }
 }
 
 /// A set-up full trajectory: the legs, the problem, the guess and the solver options.
@@ -693,8 +914,14 @@ pub fn problem_for(
         m7.vehicle.clone(),
         m7.options,
         [0.0; N],
-        Target::Leg2End {
-            v_target_ft_s: s.v_target_ft_s,
+        match j.orbit {
+            Some((r_target_ft, v_circ_ft_s)) => Target::Orbit {
+                r_target_ft,
+                v_circ_ft_s,
+            },
+            None => Target::Leg2End {
+                v_target_ft_s: s.v_target_ft_s,
+            },
         },
         s.gains(),
         s.q_limit_psf,
@@ -702,13 +929,19 @@ pub fn problem_for(
         s.phi_max.unwrap_or(legs_problem.phi_max),
         deg_to_rad(s.alpha_min_deg),
         s.max_time_s,
-        [s.tol_q_psf, s.tol_qdot_psf_s],
+        if j.orbit.is_some() {
+            [s.tol_radius_ft, s.tol_v_down_ft_s]
+        } else {
+            [s.tol_q_psf, s.tol_qdot_psf_s]
+        },
     );
+    p.switch_time_ref_s = s.switch_time_ref_s;
+    p.rocket_map = RocketThrottleMap::parse(&s.rocket_throttle_map).unwrap_or_default();
     p.control_scales = [
         s.scale_throttle_control,
-        s.scale_throttle_control,
+        s.scale_rocket_control.unwrap_or(s.scale_throttle_control),
         deg_to_rad(s.scale_alpha_deg),
-        deg_to_rad(s.scale_alpha_deg),
+        deg_to_rad(s.scale_gimbal_deg.unwrap_or(s.scale_alpha_deg)),
     ];
     p.x0 = initial_state(j);
     p
@@ -719,18 +952,39 @@ pub fn problem_for(
 pub fn setup(config: FullConfig, observer: &mut dyn Observer) -> Result<FullSetup, FullError> {
     let t0 = std::time::Instant::now();
     let legs_path = config.dir.join(&config.full.legs_config);
-    let lcfg = LegConfig::load(&legs_path)?;
-    if lcfg.leg != 2 {
-        return Err(ConfigError::Invalid {
+    let mut lcfg = LegConfig::load(&legs_path)?;
+    let bad = |message: String| -> FullError {
+        ConfigError::Invalid {
             file: config.file.clone(),
             field: "full.legs_config".into(),
-            message: format!(
-                "{} is a leg-{} config; the full trajectory starts from a leg-2 config (solving its leg 1 on the way)",
-                legs_path.display(),
-                lcfg.leg
-            ),
+            message,
         }
-        .into());
+        .into()
+    };
+    // a leg-3 config: its leg 2 (with leg 1) first, then leg 3 from its end
+    let leg3_cfg = if lcfg.leg == 3 {
+        let prev = lcfg
+            .start
+            .as_ref()
+            .and_then(|st| st.previous_leg_config.clone())
+            .ok_or_else(|| {
+                bad(format!(
+                    "{} must start from its leg 2 (`[start] previous_leg_config`)",
+                    legs_path.display()
+                ))
+            })?;
+        let l3 = lcfg;
+        lcfg = LegConfig::load(&l3.dir.join(prev))?;
+        Some(l3)
+    } else {
+        None
+    };
+    if lcfg.leg != 2 {
+        return Err(bad(format!(
+            "{} is a leg-{} config; the full trajectory starts from a leg-2 config (solving its leg 1 on the way) or a leg-3 config (solving legs 1-2 on the way)",
+            legs_path.display(),
+            lcfg.leg
+        )));
     }
     let (lsetup, l2) = super::solve_config_with_setup(lcfg, observer)?;
     let l1 = l2.previous.as_deref().ok_or_else(|| ConfigError::Invalid {
@@ -753,7 +1007,37 @@ pub fn setup(config: FullConfig, observer: &mut dyn Observer) -> Result<FullSetu
             });
         }
     }
-    let legs = JoinedLegs::new(&[l1, &l2], &lsetup.problem);
+    let mut legs = JoinedLegs::new(&[l1, &l2], &lsetup.problem);
+    if let Some(c3) = &leg3_cfg {
+        let section = c3
+            .leg3
+            .clone()
+            .ok_or_else(|| bad(format!("{}: missing [leg3] section", c3.file)))?;
+        let m7 = &lsetup.problem.model;
+        let st3 = super::leg3::setup(
+            m7.vehicle.clone(),
+            m7.options.atmosphere,
+            l2.x_final,
+            &section,
+        )
+        .map_err(|source| super::LegError::Leg3 {
+            file: c3.file.clone(),
+            source,
+        })?;
+        let s3 =
+            super::leg3::solve_setup(&st3, observer).map_err(|source| super::LegError::Leg3 {
+                file: c3.file.clone(),
+                source,
+            })?;
+        if s3.failure.is_some() {
+            return Err(FullError::LegNotConverged {
+                file: config.file.clone(),
+                leg: 3,
+                message: s3.failure.clone().unwrap_or_default(),
+            });
+        }
+        legs.push_leg3(&s3, &st3.problem, lsetup.problem.lag_s);
+    }
     let legs_wall_s = t0.elapsed().as_secs_f64();
     setup_from_legs(config, legs, &lsetup.problem, legs_wall_s)
 }
@@ -768,12 +1052,7 @@ pub fn setup_from_legs(
     let s = &config.full;
     let problem = problem_for(s, legs_problem, &legs);
     let options = options_of(s);
-    let guess = build_guess(&problem, &legs, s.intervals, s.max_step_s).map_err(|message| {
-        FullError::Guess {
-            file: config.file.clone(),
-            message,
-        }
-    })?;
+    let mut guess = build_guess(&problem, &legs, s.intervals);
     let mut g = guess.clone();
     let sw = hsv_tpbvp::sweep_once(&problem, &mut g, &[1.0; problem::N_INEQ], options.method)
         .map_err(|e| FullError::Guess {
@@ -789,7 +1068,12 @@ pub fn setup_from_legs(
         let x = sw.state(b);
         let h = x[0] - r_ref;
         let alpha = FullProblem::alpha(x);
-        if !x.iter().all(|v| v.is_finite()) || !(-1.0e4..=1.0e6).contains(&h) || alpha.abs() > 1.0 {
+        // alpha matters where there is air (in vacuum it only points the rocket)
+        let dense = problem.q_and_grad(x).0 > GUESS_ALPHA_CHECK_Q_PSF;
+        if !x.iter().all(|v| v.is_finite())
+            || !(-1.0e4..=1.0e6).contains(&h)
+            || (dense && alpha.abs() > 1.0)
+        {
             return Err(FullError::Guess {
                 file: config.file.clone(),
                 message: format!(
@@ -801,6 +1085,7 @@ pub fn setup_from_legs(
             });
         }
     }
+    guess.controls.fit_to(sw.time(sw.n_boundaries() - 1));
     Ok(FullSetup {
         config,
         legs,
@@ -850,6 +1135,10 @@ pub struct FullSummary {
     pub alpha_range_deg: [f64; 2],
     /// Largest |pitch rate| [deg/s].
     pub pitch_rate_max_deg_s: f64,
+    /// Target: `"leg2_end"` (legs 1-2 joined) or `"orbit"` (legs 1-3).
+    pub target: &'static str,
+    /// Inertial speed at the end [ft/s].
+    pub inertial_speed_ft_s: f64,
     /// Optimality measure (relative to the cost scale).
     pub optimality: f64,
     /// Failure message when the best iterate is reported.
@@ -895,28 +1184,60 @@ pub fn solve_setup(st: &FullSetup, observer: &mut dyn Observer) -> Result<FullSu
         hsv_tpbvp::sweep_once(p, &mut g0, &[1.0; problem::N_INEQ], st.options.method)
             .map(|sw| p.propellant_lb(sw.state(sw.n_boundaries() - 1)))
             .unwrap_or(f64::NAN);
-    let (sol, failure) = match hsv_tpbvp::solve(p, st.guess.clone(), &st.options, observer) {
-        Ok(s) => (s, None),
-        Err(SolveError::StepFailure {
-            best,
-            iteration,
-            rejections,
-            cause,
-            ..
-        }) => (
-            *best,
-            Some(format!(
-                "step control failed at iteration {iteration} after {rejections} rejected steps ({cause})"
-            )),
-        ),
-        Err(e) => {
-            return Err(FullError::Solve {
-                file: st.config.file.clone(),
-                message: e.to_string().replace('\n', " "),
+    // a step-control failure restarts from the best iterate with fresh step
+    // control, up to `restarts` times within `max_iterations`
+    let mut guess = st.guess.clone();
+    let mut options = st.options.clone();
+    let mut done = 0;
+    let mut wall = 0.0;
+    let mut restarts = 0;
+    loop {
+        let (mut sol, failure) = match hsv_tpbvp::solve(p, guess, &options, observer) {
+            Ok(s) => (s, None),
+            Err(SolveError::StepFailure {
+                best,
+                iteration,
+                rejections,
+                cause,
+                ..
+            }) => (
+                *best,
+                Some(format!(
+                    "step control failed at iteration {} after {rejections} rejected steps ({cause})",
+                    done + iteration
+                )),
+            ),
+            Err(e) => {
+                return Err(FullError::Solve {
+                    file: st.config.file.clone(),
+                    message: e.to_string().replace('\n', " "),
+                });
+            }
+        };
+        done += sol.iterations;
+        wall += sol.wall_s;
+        let left = st.options.max_iterations.saturating_sub(done);
+        if failure.is_none() || sol.interrupted || restarts >= st.config.full.restarts || left == 0
+        {
+            sol.iterations = done;
+            sol.wall_s = wall;
+            let failure = failure.map(|f| {
+                if restarts > 0 {
+                    format!("{f}; {restarts} restarts")
+                } else {
+                    f
+                }
             });
+            return Ok(summarize(st, sol, failure, guess_propellant_lb));
         }
-    };
-    Ok(summarize(st, sol, failure, guess_propellant_lb))
+        restarts += 1;
+        options.max_iterations = left;
+        guess = Guess {
+            controls: sol.controls.clone(),
+            switches: sol.switches.clone(),
+            params: sol.params.clone(),
+        };
+    }
 }
 
 /// The summary of a solution.
@@ -964,6 +1285,11 @@ pub fn summarize(
         elevon_range_deg: el,
         alpha_range_deg: al,
         pitch_rate_max_deg_s: qmax,
+        target: match p.target {
+            Target::Leg2End { .. } => "leg2_end",
+            Target::Orbit { .. } => "orbit",
+        },
+        inertial_speed_ft_s: p.inertial_speed_ft_s(x_final),
         optimality: sol.optimality / p.cost_ref_lb,
         failure,
         solution: sol,
@@ -983,7 +1309,8 @@ impl FullSummary {
         }
         serde_json::json!({
             "full": true,
-            "target": "leg2_end",
+            "target": self.target,
+            "inertial_speed_ft_s": self.inertial_speed_ft_s,
             "converged": self.converged,
             "iterations": self.iterations,
             "wall_s": self.wall_s,
@@ -1017,137 +1344,4 @@ pub fn solve_config(
     let st = setup(config, observer)?;
     let sum = solve_setup(&st, observer)?;
     Ok((st, sum))
-}
-
-/// State channel names, in the order of the problem's state.
-pub const STATES: [&str; N] = [
-    "radius_ft",
-    "longitude_rad",
-    "latitude_rad",
-    "v_north_ft_s",
-    "v_east_ft_s",
-    "v_down_ft_s",
-    "theta_rad",
-    "pitch_rate_rad_s",
-    "mass_slug",
-    "throttle_control",
-    "elevon_rad",
-    "alpha_hold_rad",
-];
-
-/// Derived channel names, in the order [`ChannelSource::derived`] fills them.
-pub const DERIVED: [&str; 22] = [
-    "altitude_ft",
-    "mach",
-    "q_psf",
-    "qdot_psf_s",
-    "alpha_deg",
-    "equivalence_ratio",
-    "elevon_deg",
-    "flight_path_angle_deg",
-    "flight_path_angle_rate_deg_s",
-    "accel_relative_ft_s2",
-    "mass_lb",
-    "mass_flow_lbm_s",
-    "rocket_throttle",
-    "speed_ft_s",
-    "inertial_speed_ft_s",
-    "propellant_lb",
-    "theta_deg",
-    "pitch_rate_deg_s",
-    "elevon_command_deg",
-    "gimbal_deg",
-    "alpha_command_deg",
-    "pitch_acceleration_deg_s2",
-];
-
-impl ChannelSource for FullProblem {
-    fn state_names(&self) -> Vec<String> {
-        STATES.map(String::from).to_vec()
-    }
-    fn control_names(&self) -> Vec<String> {
-        [
-            "throttle_control_command",
-            "rocket_throttle_control",
-            "alpha_feedforward_rad",
-            "gimbal_rad",
-        ]
-        .map(String::from)
-        .to_vec()
-    }
-    fn derived_names(&self) -> Vec<String> {
-        DERIVED.map(String::from).to_vec()
-    }
-    fn derived(
-        &self,
-        _t: f64,
-        x: &[f64],
-        u: &[f64],
-        phase: usize,
-        out: &mut [f64],
-    ) -> Result<(), String> {
-        let mut f = [0.0; N];
-        self.dynamics(0.0, x, u, phase, &mut f);
-        let o = &self.model(phase).options;
-        let (q, _) = self.q_and_grad(x);
-        let v = (x[3] * x[3] + x[4] * x[4] + x[5] * x[5]).sqrt();
-        let vh = x[3].hypot(x[4]);
-        let vhd = (x[3] * f[3] + x[4] * f[4]) / vh;
-        let gdot = (-f[5] * vh + x[5] * vhd) / (vh * vh + x[5] * x[5]);
-        let g = &self.gains;
-        let delta_c = g.elevon_lag_s * f[10] + x[10];
-        let phir = 1.0 / (1.0 + u[1] * u[1]);
-        let vals = [
-            x[0] - o.planet.r_ref_ft,
-            self.mach(x),
-            q,
-            self.qdot(x, u, phase),
-            rad_to_deg(FullProblem::alpha(x)),
-            if o.engines.airbreathing {
-                x[9] * x[9]
-            } else {
-                0.0
-            },
-            rad_to_deg(x[10]),
-            rad_to_deg(FullProblem::gamma(x)),
-            rad_to_deg(gdot),
-            (f[3] * f[3] + f[4] * f[4] + f[5] * f[5]).sqrt(),
-            x[8] * G0_FT_S2,
-            -f[8] * G0_FT_S2,
-            if o.engines.rocket { phir } else { 0.0 },
-            v,
-            self.inertial_speed_ft_s(x),
-            self.propellant_lb(x),
-            rad_to_deg(x[6]),
-            rad_to_deg(x[7]),
-            rad_to_deg(delta_c),
-            rad_to_deg(u[3]),
-            rad_to_deg(self.alpha_command(x, u)),
-            rad_to_deg(f[7]),
-        ];
-        out.copy_from_slice(&vals);
-        Ok(())
-    }
-}
-
-/// The full trajectory's history (trajectory with the derived channels,
-/// controls, costates, iterations, summary with the config echoed), for MCAP output.
-pub fn history(
-    st: &FullSetup,
-    sum: &FullSummary,
-    config_text: &str,
-) -> Result<crate::histories::History, crate::histories::HistoryError> {
-    let p = &st.problem;
-    let names = p.constraint_names();
-    let mut h = crate::histories::History::from_solution(&sum.solution, p, &names, "full")?;
-    h.summary.config = serde_json::json!({ "toml": config_text });
-    let e = &mut h.summary.extra;
-    if let serde_json::Value::Object(m) = sum.to_json(None) {
-        for (k, v) in m {
-            if k != "output" {
-                e.insert(k, v);
-            }
-        }
-    }
-    Ok(h)
 }

@@ -9,10 +9,13 @@
 //! rad, -], the layout of legs 1-2 ([`super::problem::LegProblem`]), so leg
 //! 2's final state is leg 3's initial state verbatim: the flown alpha and
 //! air-breathing throttle control follow their commands through the same
-//! first-order lag `T`. Controls `c = (u_a,c, alpha_c, u_R)`: the commanded
-//! throttle control and alpha, and the rocket throttle control of Eq V.92,
-//! `Phi_R = 1/(1 + u_R^2)`, which acts directly (nothing depends on its
-//! rate). Switch times `t_s = (t_ign, t_off)`, `t_ign <= t_off` (the solver
+//! first-order lag `T`. Controls `c = (u_a,c, alpha_c, c_R)`: the commanded
+//! throttle control and alpha, and the rocket throttle control, which acts
+//! directly (nothing depends on its rate): by default `c_R = w_R` with
+//! `Phi_R = sin^2 w_R` (the seed's Eq V.92 model fed `u_R = cot w_R`, so
+//! that a coast and full thrust are both reached at finite control), or the
+//! seed's `u_R` itself, `Phi_R = 1/(1 + u_R^2)` (`rocket_throttle_map =
+//! "seed"`; see [`RocketThrottleMap`]). Switch times `t_s = (t_ign, t_off)`, `t_ign <= t_off` (the solver
 //! keeps them ordered), split the leg into three phases:
 //!
 //! | phase | time | engines |
@@ -22,16 +25,19 @@
 //! | 2 | `[t_off, tau]` | rocket |
 //!
 //! A shutdown before ignition (a coast between the engines) is the limit
-//! `t_ign = t_off` of this ordering; a coast on the rocket is the limit
-//! `u_R -> infinity` (the seed's remark under Eq V.98). The switch-time
-//! gradients are the solver's Eq V.47 terms `-(H+ - H-)`.
+//! `t_ign = t_off` of this ordering; a coast on the rocket (the seed's
+//! remark under Eq V.98) is `w_R = 0` (with the seed map only the limit
+//! `u_R -> infinity`). The switch-time gradients are the solver's Eq V.47
+//! terms `-(H+ - H-)`.
 //!
 //! # Boundary conditions and cost
 //! * cutoff Omega_3 = `(v1^2 + (v2 + omega r cos mu)^2 - V_c^2) / V_c^2`
 //!   (Eq V.95: the inertial horizontal speed, the Earth's rotation
 //!   `omega x R = (0, omega r cos mu, 0)` in NED, reaching the circular speed
 //!   `V_c = sqrt(mu_e / r_targ)` of the target orbit); its gradient is Eq
-//!   V.111's Omega_3x;
+//!   V.111's Omega_3x. Optionally (`cutoff = "energy"`, [`Leg3Cutoff`]) the
+//!   orbital energy reaching the target orbit's, which does not fire at the
+//!   perigee of a transfer orbit;
 //! * `Psi_3 = (r - r_targ, v3)` (Eq V.98, Psi_3x Eq V.114): at the cutoff
 //!   the radius is the orbit's, the radial velocity is zero (v3 is also the
 //!   inertial radial velocity: omega x R is horizontal), so the inertial
@@ -232,9 +238,21 @@ pub struct Leg3Section {
     /// Reference size of the alpha command \[deg\] (as above).
     #[serde(default = "d_sc_alpha")]
     pub scale_alpha_deg: f64,
-    /// Reference size of the rocket throttle control `u_R` [-] (as above).
+    /// Reference size of the rocket throttle control (`u_R` or `w_R`, see
+    /// `rocket_throttle_map`) [-] (as above).
     #[serde(default = "d_sc_ur")]
     pub scale_rocket_throttle_control: f64,
+    /// Rocket throttle parameterisation ([`RocketThrottleMap`]):
+    /// `sine_squared` (default, `Phi_R = sin^2 w_R`: coast and full thrust at
+    /// finite control) or `seed` (Eq V.92, `Phi_R = 1/(1 + u_R^2)`: a coast
+    /// only as u_R grows without bound).
+    #[serde(default = "d_rocket_map")]
+    pub rocket_throttle_map: String,
+    /// Cutoff Omega_3 ([`Leg3Cutoff`]): `horizontal_speed` (Eq V.95, the
+    /// default: the inertial horizontal speed reaches V_c) or `energy` (the
+    /// specific orbital energy reaches the target orbit's, `-mu/(2 r_targ)`).
+    #[serde(default = "d_cutoff")]
+    pub cutoff: String,
     /// Switch-time reference magnitude (trust region and V weighting) \[s\].
     #[serde(default = "d_ts_ref")]
     pub switch_time_ref_s: f64,
@@ -342,6 +360,12 @@ fn d_sc_alpha() -> f64 {
 fn d_sc_ur() -> f64 {
     0.05
 }
+fn d_cutoff() -> String {
+    "horizontal_speed".into()
+}
+fn d_rocket_map() -> String {
+    "sine_squared".into()
+}
 fn d_ts_ref() -> f64 {
     10.0
 }
@@ -410,6 +434,23 @@ impl Leg3Section {
             0.01,
             0.9999,
         )?;
+        if Leg3Cutoff::parse(&self.cutoff).is_none() {
+            return Err(ConfigError::Invalid {
+                file: file.into(),
+                field: "leg3.cutoff".into(),
+                message: format!("`{}` is not one of horizontal_speed, energy", self.cutoff),
+            });
+        }
+        if RocketThrottleMap::parse(&self.rocket_throttle_map).is_none() {
+            return Err(ConfigError::Invalid {
+                file: file.into(),
+                field: "leg3.rocket_throttle_map".into(),
+                message: format!(
+                    "`{}` is not one of sine_squared, seed",
+                    self.rocket_throttle_map
+                ),
+            });
+        }
         if !["tangent", "vertical"].contains(&self.guess_law.as_str()) {
             return Err(ConfigError::Invalid {
                 file: file.into(),
@@ -418,6 +459,7 @@ impl Leg3Section {
             });
         }
         range("guess_pitch_deg", self.guess_pitch_deg, 0.0, 80.0)?;
+
         count(
             "guess_shooting_iterations",
             self.guess_shooting_iterations,
@@ -479,6 +521,138 @@ impl Leg3Section {
     /// Target orbit radius r_targ \[ft\].
     pub fn r_target_ft(&self) -> f64 {
         self.orbit_reference_radius_ft + self.orbit_altitude_nmi * FT_PER_NMI
+    }
+
+    /// The cutoff of `cutoff` (the default for an unknown name, which
+    /// [`Leg3Section::validate`] refuses).
+    pub fn cutoff_kind(&self) -> Leg3Cutoff {
+        Leg3Cutoff::parse(&self.cutoff).unwrap_or_default()
+    }
+
+    /// The rocket throttle map of `rocket_throttle_map` (the default for an
+    /// unknown name, which [`Leg3Section::validate`] refuses).
+    pub fn rocket_map(&self) -> RocketThrottleMap {
+        RocketThrottleMap::parse(&self.rocket_throttle_map).unwrap_or_default()
+    }
+}
+
+/// The cutoff function Omega_3 of leg 3 (the leg ends where it first
+/// reaches zero).
+///
+/// * `HorizontalSpeed` (Eq V.95): `(v1^2 + (v2 + omega r cos mu)^2 -
+///   V_c^2)/V_c^2`, the inertial horizontal speed reaching the circular speed
+///   of the target orbit. It also fires at the perigee of any transfer orbit
+///   whose perigee speed exceeds V_c (every Hohmann-type transfer from below
+///   r_targ), so a two-burn ascent is admissible only while the first burn
+///   ends below V_c horizontally.
+/// * `Energy`: `2 (E - E_targ)/V_c^2`, `E = v_i^2/2 - mu/r` with the
+///   inertial speed `v_i` (v3 included), `E_targ = -mu/(2 r_targ) = -V_c^2/2`.
+///   Constant on a coast, below E_targ on any transfer orbit with apogee at
+///   r_targ and perigee below it, so it fires only on the final burn. With
+///   Psi_3 = 0 (r = r_targ, v3 = 0) both cutoffs end the leg in the same
+///   state: `E = E_targ` at r_targ with zero radial speed is `v_i = V_c`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Leg3Cutoff {
+    /// Eq V.95: inertial horizontal speed = V_c.
+    #[default]
+    HorizontalSpeed,
+    /// Specific orbital energy = the target orbit's.
+    Energy,
+}
+
+impl Leg3Cutoff {
+    /// The cutoff named `horizontal_speed` or `energy`.
+    pub fn parse(name: &str) -> Option<Self> {
+        match name {
+            "horizontal_speed" => Some(Self::HorizontalSpeed),
+            "energy" => Some(Self::Energy),
+            _ => None,
+        }
+    }
+}
+
+/// Parameterisation of the rocket throttle `Phi_R` by the solver's third
+/// control.
+///
+/// * `Seed`: the control is the seed's `u_R`, `Phi_R = 1/(1 + u_R^2)` (Eq
+///   V.92). `Phi_R = 1` at `u_R = 0`, but `Phi_R = 0` (a coast) only as
+///   `|u_R| -> infinity`, where `dPhi_R/du_R ~ -2/u_R^3`: a descent toward a
+///   coast slows down without ever arriving.
+/// * `SineSquared`: the control is `w_R`, `Phi_R = sin^2 w_R`, i.e. the seed's
+///   map composed with `u_R = cot w_R` (`1/(1 + cot^2 w) = sin^2 w`), so the
+///   model is the same Eq V.92 model fed `u_R = cot w_R`. Coast at `w_R = 0`,
+///   full thrust at `w_R = pi/2`, both at finite control and both smooth
+///   extrema (`dPhi_R/dw_R = sin 2 w_R`): an optimum on either throttle bound
+///   is a regular stationary point with curvature (as `Phi_a = u_a^2`, Eq
+///   V.91, makes an air-breathing shutdown one). The set of reachable
+///   throttles is the same closed `[0, 1]`; the seed map reaches only `(0, 1]`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum RocketThrottleMap {
+    /// `Phi_R = sin^2 w_R` (model fed `u_R = cot w_R`).
+    #[default]
+    SineSquared,
+    /// `Phi_R = 1/(1 + u_R^2)` (Eq V.92), the control is `u_R`.
+    Seed,
+}
+
+/// Smallest `|sin w_R|` fed to `cot w_R` (the `SineSquared` map): `|u_R| <=
+/// 1e60`, so `(1 + u_R^2)^2` stays finite in the model; `Phi_R <= 1e-120`
+/// there, i.e. zero.
+const SIN_FLOOR: f64 = 1e-60;
+
+impl RocketThrottleMap {
+    /// The map named `sine_squared` or `seed`.
+    pub fn parse(name: &str) -> Option<Self> {
+        match name {
+            "sine_squared" => Some(Self::SineSquared),
+            "seed" => Some(Self::Seed),
+            _ => None,
+        }
+    }
+
+    /// The seed's `u_R` fed to the model, and `du_R/dc`, for the solver's
+    /// control `c`.
+    pub fn model_u_r(self, c: f64) -> (f64, f64) {
+        match self {
+            Self::Seed => (c, 1.0),
+            Self::SineSquared => {
+                let (s, co) = c.sin_cos();
+                let s = if s.abs() < SIN_FLOOR {
+                    SIN_FLOOR.copysign(s)
+                } else {
+                    s
+                };
+                let u = co / s;
+                // d cot w / dw = -1/sin^2 w = -(1 + cot^2 w)
+                (u, -(1.0 + u * u))
+            }
+        }
+    }
+
+    /// The same for a dual number (the Jacobian checks).
+    pub fn model_u_r_generic<D: hsv_dynamics::eom::Scalar>(self, c: D) -> D {
+        match self {
+            Self::Seed => c,
+            Self::SineSquared => c.cos() / c.sin(),
+        }
+    }
+
+    /// The rocket throttle `Phi_R` of control `c`.
+    pub fn throttle(self, c: f64) -> f64 {
+        match self {
+            Self::Seed => 1.0 / (1.0 + c * c),
+            Self::SineSquared => c.sin().powi(2),
+        }
+    }
+
+    /// The control giving throttle `phi` in `[0, 1]` (the non-negative
+    /// branch: `u_R = sqrt(1/Phi_R - 1)`, `w_R = asin(sqrt(Phi_R))`).
+    pub fn control(self, phi: f64) -> f64 {
+        let phi = phi.clamp(0.0, 1.0);
+        match self {
+            Self::Seed => (1.0 / phi - 1.0).max(0.0).sqrt(),
+            Self::SineSquared => phi.sqrt().asin(),
+        }
     }
 }
 
@@ -545,6 +719,12 @@ pub struct Leg3Problem {
     pub control_scales: [f64; M],
     /// Reference cost \[lb\].
     pub cost_ref_lb: f64,
+    /// Rocket throttle parameterisation of the third control.
+    pub rocket_map: RocketThrottleMap,
+    /// The cutoff function Omega_3.
+    pub cutoff_kind: Leg3Cutoff,
+    /// Gravitational parameter of the model's planet [ft^3/s^2].
+    pub mu_ft3_s2: f64,
     /// Reference duration \[s\].
     pub time_ref_s: f64,
     /// The rocket ignition pinned at the leg start (the active bound
@@ -598,6 +778,9 @@ impl Leg3Problem {
                 s.scale_rocket_throttle_control,
             ],
             cost_ref_lb: 1.0e4,
+            rocket_map: s.rocket_map(),
+            cutoff_kind: s.cutoff_kind(),
+            mu_ft3_s2: mu,
             time_ref_s: 100.0,
             ignition_pinned: std::cell::Cell::new(false),
         }
@@ -639,11 +822,42 @@ impl Leg3Problem {
         }
     }
 
-    fn split(x: &[f64], u_r: f64) -> (State7, Control7) {
+    /// The 7-state model's state and control `(u_a, u_R, alpha)` (the
+    /// flown throttle and alpha, `u_R` of the rocket control `c` through
+    /// [`RocketThrottleMap::model_u_r`]) and `du_R/dc`.
+    fn split(&self, x: &[f64], c_r: f64) -> (State7, Control7, f64) {
+        let (u_r, du) = self.rocket_map.model_u_r(c_r);
         (
             State7::from_column_slice(&x[..7]),
             Control7::new(x[8], u_r, x[7]),
+            du,
         )
+    }
+
+    /// The state derivative (9) over any dual-number type (the Jacobian
+    /// checks): [`Problem::dynamics`] through [`Model7::f_generic`].
+    pub fn dynamics_generic<D: hsv_dynamics::eom::Scalar>(
+        &self,
+        x: &[D; N],
+        u: &[D; M],
+        phase: usize,
+    ) -> [D; N] {
+        let x7: [D; 7] = std::array::from_fn(|i| x[i]);
+        let u7 = [x[8], self.rocket_map.model_u_r_generic(u[2]), x[7]];
+        let f7 = self
+            .model(phase)
+            .f_generic(&x7, &u7, &mut self.ctx.borrow_mut());
+        let lag = D::from(self.lag_s);
+        std::array::from_fn(|i| match i {
+            7 => (u[1] - x[7]) / lag,
+            8 => (u[0] - x[8]) / lag,
+            _ => f7[i],
+        })
+    }
+
+    /// The rocket throttle `Phi_R` of a control vector `(u_a,c, alpha_c, c_R)`.
+    pub fn rocket_throttle(&self, u: &[f64]) -> f64 {
+        self.rocket_map.throttle(u[2])
     }
 
     /// Constraint tolerances in force (ft, ft/s).
@@ -735,7 +949,7 @@ impl Problem for Leg3Problem {
         x0.copy_from_slice(&self.x0);
     }
     fn dynamics(&self, _t: f64, x: &[f64], u: &[f64], phase: usize, f: &mut [f64]) {
-        let (x7, u7) = Self::split(x, u[2]);
+        let (x7, u7, _) = self.split(x, u[2]);
         let f7 = self.model(phase).f(&x7, &u7, &mut self.ctx.borrow_mut());
         f[..7].copy_from_slice(f7.as_slice());
         f[7] = (u[1] - x[7]) / self.lag_s;
@@ -750,7 +964,7 @@ impl Problem for Leg3Problem {
         fx: &mut [f64],
         fu: &mut [f64],
     ) {
-        let (x7, u7) = Self::split(x, u[2]);
+        let (x7, u7, du_r) = self.split(x, u[2]);
         let e = self.model(phase).eval(&x7, &u7, &mut self.ctx.borrow_mut());
         for r in 0..7 {
             for c in 0..7 {
@@ -758,7 +972,7 @@ impl Problem for Leg3Problem {
             }
             fx[r * N + 7] = e.fu[(r, 2)];
             fx[r * N + 8] = e.fu[(r, 0)];
-            fu[r * M + 2] = e.fu[(r, 1)];
+            fu[r * M + 2] = e.fu[(r, 1)] * du_r;
         }
         fx[7 * N + 7] = -1.0 / self.lag_s;
         fx[8 * N + 8] = -1.0 / self.lag_s;
@@ -824,7 +1038,13 @@ impl Problem for Leg3Problem {
     fn cutoff(&self, _t: f64, x: &[f64]) -> f64 {
         let (a, b) = self.inertial_horizontal(x);
         let vc2 = self.v_circ_ft_s * self.v_circ_ft_s;
-        (a * a + b * b - vc2) / vc2
+        match self.cutoff_kind {
+            Leg3Cutoff::HorizontalSpeed => (a * a + b * b - vc2) / vc2,
+            Leg3Cutoff::Energy => {
+                // 2 (E - E_targ) / V_c^2, E = v_i^2/2 - mu/r, E_targ = -mu/(2 r_targ) = -V_c^2/2
+                (a * a + b * b + x[5] * x[5] - 2.0 * self.mu_ft3_s2 / x[0] + vc2) / vc2
+            }
+        }
     }
     fn cutoff_gradient(&self, _t: f64, x: &[f64], omega_x: &mut [f64]) -> f64 {
         // Eq V.111 (Omega_3x), divided by V_c^2
@@ -835,6 +1055,10 @@ impl Problem for Leg3Problem {
         omega_x[2] = -2.0 * b * w * x[0] * x[2].sin() / vc2;
         omega_x[3] = 2.0 * a / vc2;
         omega_x[4] = 2.0 * b / vc2;
+        if self.cutoff_kind == Leg3Cutoff::Energy {
+            omega_x[0] += 2.0 * self.mu_ft3_s2 / (x[0] * x[0]) / vc2;
+            omega_x[5] = 2.0 * x[5] / vc2;
+        }
         0.0
     }
     fn constraints(&self, _t: f64, x: &[f64], psi: &mut [f64]) {
@@ -898,7 +1122,8 @@ fn phase_of(t: f64, sw: &[f64]) -> usize {
 fn guidance(p: &Leg3Problem, s: &Leg3Section, x: &[f64; N]) -> [f64; M] {
     let t_go_min = s.guess_min_time_to_go_s;
     let throttle = s.guess_rocket_throttle;
-    let u_r = (1.0 / throttle - 1.0).sqrt();
+    let c_r = p.rocket_map.control(throttle);
+    let u_r = p.rocket_map.model_u_r(c_r).0;
     let ua = s.guess_phi.max(0.0).sqrt();
     let rk = p.models[0].vehicle.rocket;
     let o = &p.models[0].options;
@@ -929,7 +1154,7 @@ fn guidance(p: &Leg3Problem, s: &Leg3Section, x: &[f64; N]) -> [f64; M] {
         deg_to_rad(s.guess_alpha_min_deg),
         deg_to_rad(s.guess_alpha_max_deg),
     );
-    [ua, alpha, u_r]
+    [ua, alpha, c_r]
 }
 
 /// A guess flight: the commands held over each 0.5 s RK4 step of the
@@ -1016,14 +1241,14 @@ fn fly(
 /// guess_alpha_max_deg]`.
 fn tangent_law(s: &Leg3Section, theta0: f64, t1: f64, t: f64, x: &[f64; N]) -> [f64; M] {
     let ua = s.guess_phi.max(0.0).sqrt();
-    let u_r = (1.0 / s.guess_rocket_throttle - 1.0).max(0.0).sqrt();
+    let c_r = s.rocket_map().control(s.guess_rocket_throttle);
     let gamma = (-x[5] / x[3].hypot(x[4])).atan();
     let theta = (theta0.tan() * (1.0 - t / t1)).atan();
     let alpha = (theta - gamma).clamp(
         deg_to_rad(s.guess_alpha_min_deg),
         deg_to_rad(s.guess_alpha_max_deg),
     );
-    [ua, alpha, u_r]
+    [ua, alpha, c_r]
 }
 
 /// The linear-tangent guess ([`tangent_law`]) with its two free numbers,
@@ -1214,8 +1439,12 @@ pub fn setup(
     }
     let problem = Leg3Problem::new(vehicle, atmosphere, x0, section);
     if problem.cutoff(0.0, &x0) >= 0.0 {
+        let what = match problem.cutoff_kind {
+            Leg3Cutoff::HorizontalSpeed => "the inertial horizontal speed",
+            Leg3Cutoff::Energy => "the orbital energy (as a speed at r_targ)",
+        };
         return Err(Leg3Error::InitialState(format!(
-            "the inertial horizontal speed is already at or above the circular speed {:.1} ft/s",
+            "{what} is already at or above the circular speed {:.1} ft/s",
             problem.v_circ_ft_s
         )));
     }
@@ -1441,7 +1670,10 @@ fn run(
 /// putting it below zero), the ignition is pinned there
 /// ([`Leg3Problem::pin_ignition`]) and the solve goes on with the shutdown
 /// time as the only switch time (the ignition is then reported as 0: the
-/// optimum would light the rocket before leg 3 starts).
+/// optimum would light the rocket before leg 3 starts). A first stage that
+/// pins the ignition resumes (still loose) within its own iteration budget:
+/// the loose stage is where the descent makes its progress (docs/LEGS.md,
+/// "Leg 3": ~2.7 lb/iteration there against ~0.02 in the tight stage).
 pub fn solve_setup(
     setup: &Leg3Setup,
     observer: &mut dyn Observer,
@@ -1476,19 +1708,46 @@ pub fn solve_setup(
             ..setup.options.clone()
         };
         let r = run(p, guess.clone(), &opts, observer);
-        p.set_tolerances(tight);
-        let (sol, failure) = r?;
-        if sol.interrupted {
-            // Ctrl-C in the first stage: its best iterate is the result
-            return Ok(summarize(p, sol, failure));
-        }
-        guess = Guess {
-            controls: sol.controls.clone(),
-            switches: sol.switches.clone(),
-            params: sol.params.clone(),
+        let (mut sol, mut failure) = match r {
+            Ok(v) => v,
+            Err(e) => {
+                p.set_tolerances(tight);
+                return Err(e);
+            }
         };
-        pin_if_at_start(&sol, &failure, &mut guess);
-        done.push(sol);
+        // the ignition on its bound: pinned, and the first stage goes on
+        // (within its iteration budget) with the shutdown alone
+        let mut used = sol.iterations;
+        loop {
+            if sol.interrupted {
+                // Ctrl-C in the first stage: its best iterate is the result
+                p.set_tolerances(tight);
+                return Ok(summarize(p, sol, failure));
+            }
+            guess = Guess {
+                controls: sol.controls.clone(),
+                switches: sol.switches.clone(),
+                params: sol.params.clone(),
+            };
+            let pinned = pin_if_at_start(&sol, &failure, &mut guess);
+            done.push(sol);
+            if !pinned || used >= s.continuation_iterations {
+                break;
+            }
+            let opts = SolverOptions {
+                max_iterations: s.continuation_iterations - used,
+                ..setup.options.clone()
+            };
+            match run(p, guess.clone(), &opts, observer) {
+                Ok(v) => (sol, failure) = v,
+                Err(e) => {
+                    p.set_tolerances(tight);
+                    return Err(e);
+                }
+            }
+            used += sol.iterations;
+        }
+        p.set_tolerances(tight);
     }
     let (mut sol, mut failure) = run(p, guess, &setup.options, observer)?;
     // restarts of the final stage from its best iterate (fresh step
@@ -1600,7 +1859,7 @@ impl ChannelSource for Leg3Problem {
         phase: usize,
         out: &mut [f64],
     ) -> Result<(), String> {
-        let (x7, u7) = Self::split(x, u[2]);
+        let (x7, u7, _) = self.split(x, u[2]);
         let model = self.model(phase);
         let d = derived7(model, &x7, &u7, &mut self.ctx.borrow_mut());
         let v = (x[3] * x[3] + x[4] * x[4] + x[5] * x[5]).sqrt();

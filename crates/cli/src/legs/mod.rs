@@ -58,6 +58,24 @@ pub enum LegError {
         /// Cause.
         source: leg3::Leg3Error,
     },
+    /// The previous leg, solved on the way, was stopped by the observer
+    /// (Ctrl-C) before converging: its best iterate and set-up, for the
+    /// caller to report and write (`hsv solve` does).
+    #[error(
+        "{file}: leg {} stopped by the observer (Ctrl-C) after {} iterations; leg {next} not started",
+        summary.leg,
+        summary.iterations
+    )]
+    PreviousInterrupted {
+        /// Config file (of the leg not started).
+        file: String,
+        /// The leg not started.
+        next: u32,
+        /// The previous leg's set-up (its problem builds the history).
+        setup: Box<LegSetup>,
+        /// The previous leg's summary (the interrupted best iterate).
+        summary: Box<LegSummary>,
+    },
     /// Solver failure without a usable iterate.
     #[error("{file}: leg {leg}: solver: {message}")]
     Solve {
@@ -323,7 +341,15 @@ pub fn setup(cfg: LegConfig, observer: &mut dyn Observer) -> Result<LegSetup, Le
             }
             .into());
         }
-        let sum = solve_config(pcfg, observer)?;
+        let (pst, sum) = solve_config_with_setup(pcfg, observer)?;
+        if sum.solution.interrupted {
+            return Err(LegError::PreviousInterrupted {
+                file: cfg.file.clone(),
+                next: cfg.leg,
+                setup: Box::new(pst),
+                summary: Box::new(sum),
+            });
+        }
         if sum.failure.is_some() || !sum.converged {
             return Err(LegError::Solve {
                 file: cfg.file.clone(),

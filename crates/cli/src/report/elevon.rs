@@ -1,6 +1,11 @@
 //! Elevon trim and remaining control authority (seed V.C.2.c: "between
 //! Mach 10 and 15 the elevon trim angle exceeds 16 deg ... leaving less
 //! than 4 deg authority for active control").
+//!
+//! On the 7-state legs `elevon_deg` is the trim deflection; on the 9-state
+//! full trajectory it is the flown deflection (a state, behind the actuator
+//! lag), and the pitch loop's command `elevon_command_deg` is reported
+//! against the same limits ([`ElevonCommand`]).
 
 use serde::Serialize;
 
@@ -31,9 +36,31 @@ pub struct Reversal {
     pub direction: &'static str,
 }
 
+/// The commanded deflection against the limits (9-state histories with an
+/// `elevon_command_deg` channel: the pitch loop's `delta_c`, Eq V.38's
+/// command before the actuator lag).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ElevonCommand {
+    /// Largest commanded deflection, deg.
+    pub max_deg: Extreme,
+    /// Smallest (most negative) commanded deflection, deg.
+    pub min_deg: Extreme,
+    /// Least authority left by the command, deg (negative: beyond a limit).
+    pub min_authority_deg: Extreme,
+    /// Share of the time with the command beyond a limit.
+    pub beyond_limit_time_fraction: f64,
+    /// Ranges with the command beyond a limit (`worst` = the command farthest out, deg).
+    pub saturated: Vec<Segment>,
+    /// Largest |command - flown deflection|, deg (signed): the actuator lag's error.
+    pub lag_error_peak_deg: Extreme,
+}
+
 /// The elevon section of the report.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ElevonReport {
+    /// `trim` (the 7-state models' trim deflection) or `flown` (the
+    /// 9-state model's elevon state).
+    pub kind: &'static str,
     /// Lowest deflection of the vehicle's limits, deg.
     pub delta_e_min_deg: f64,
     /// Highest deflection of the vehicle's limits, deg.
@@ -54,6 +81,11 @@ pub struct ElevonReport {
     pub saturated: Vec<Segment>,
     /// Sign changes of the trim deflection.
     pub reversals: Vec<Reversal>,
+    /// Largest |d delta_e / dt| of the deflection, deg/s (signed; second-order
+    /// differences on the sample grid): the actuator rate the history needs.
+    pub rate_peak_deg_s: Option<Extreme>,
+    /// The commanded deflection (when the history has `elevon_command_deg`).
+    pub command: Option<ElevonCommand>,
     /// The trim history at evenly spaced times (first and last sample included).
     pub history: Vec<TrimSample>,
 }
@@ -63,15 +95,38 @@ pub fn authority(de: f64, lo: f64, hi: f64) -> f64 {
     (hi - de).min(de - lo)
 }
 
-/// The elevon section from the trim deflection `de` (deg) on the grid.
+/// The elevon section from the deflection `de` (deg; `flown`: a state of
+/// the 9-state model, else the trim) and the command `cmd` (deg) on the grid.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn elevon(
     g: &Grid<'_>,
     de: &[f64],
+    flown: bool,
+    cmd: Option<&[f64]>,
     limits_deg: (f64, f64),
     threshold_deg: f64,
     rows: usize,
 ) -> Option<ElevonReport> {
     let (lo, hi) = limits_deg;
+    let command = match cmd {
+        None => None,
+        Some(c) => {
+            let out: Vec<bool> = c.iter().map(|&d| d < lo || d > hi).collect();
+            let auth: Vec<f64> = c.iter().map(|&d| authority(d, lo, hi)).collect();
+            let lag: Vec<f64> = c.iter().zip(de).map(|(a, b)| a - b).collect();
+            Some(ElevonCommand {
+                max_deg: g.extreme(c, true)?,
+                min_deg: g.extreme(c, false)?,
+                min_authority_deg: g.extreme(&auth, false)?,
+                beyond_limit_time_fraction: time_fraction(g.time_s, &out),
+                saturated: {
+                    let inside: Vec<f64> = c.iter().map(|&d| (d - lo).min(hi - d)).collect();
+                    g.segments_by(&out, &inside, c)
+                },
+                lag_error_peak_deg: g.peak_abs(&lag)?,
+            })
+        }
+    };
     let auth: Vec<f64> = de.iter().map(|&d| authority(d, lo, hi)).collect();
     let low: Vec<bool> = auth.iter().map(|&a| a < threshold_deg).collect();
     let out: Vec<bool> = de.iter().map(|&d| d < lo || d > hi).collect();
@@ -108,6 +163,7 @@ pub(crate) fn elevon(
         });
     }
     Some(ElevonReport {
+        kind: if flown { "flown" } else { "trim" },
         delta_e_min_deg: lo,
         delta_e_max_deg: hi,
         threshold_deg,
@@ -122,6 +178,8 @@ pub(crate) fn elevon(
             g.segments_by(&out, &inside, de)
         },
         reversals,
+        rate_peak_deg_s: g.peak_abs(&g.derivative(de)),
+        command,
         history,
     })
 }

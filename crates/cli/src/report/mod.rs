@@ -51,7 +51,7 @@ pub mod series;
 pub mod tables;
 
 pub use attitude::AttitudeReport;
-pub use elevon::{ElevonReport, Reversal, TrimSample};
+pub use elevon::{ElevonCommand, ElevonReport, Reversal, TrimSample};
 pub use kinks::{AxisCrossing, ChannelKinks, Kink, MachBreakpoint};
 pub use ranges::OutOfRange;
 pub use series::{Extreme, Segment};
@@ -295,10 +295,16 @@ impl GncReport {
                     .map(|v| v.into_iter().map(|x| x * DEG_PER_RAD).collect())
             }),
         );
+        // the 9-state model carries the elevon as a state (flown, not trimmed)
+        let flown =
+            h.states.index("elevon_rad").is_some() || h.states.index("elevon_deg").is_some();
+        let command = degrees(h, "elevon_command");
         let elevon = elevon_deg.as_deref().and_then(|de| {
             elevon::elevon(
                 &grid,
                 de,
+                flown,
+                command.as_deref(),
                 (
                     lim.delta_e_min_rad * DEG_PER_RAD,
                     lim.delta_e_max_rad * DEG_PER_RAD,
@@ -318,9 +324,20 @@ impl GncReport {
                     )
                 })
             });
-        let attitude = alpha_deg
-            .as_deref()
-            .and_then(|a| attitude::attitude(&grid, a, gamma_rate.as_deref(), pitch));
+        let pitch_acceleration = h
+            .channel("pitch_acceleration_deg_s2")
+            .map(|v| ("pitch_acceleration_deg_s2", v))
+            .or_else(|| {
+                h.channel("pitch_acceleration_rad_s2").map(|v| {
+                    (
+                        "pitch_acceleration_rad_s2",
+                        v.into_iter().map(|x| x * DEG_PER_RAD).collect(),
+                    )
+                })
+            });
+        let attitude = alpha_deg.as_deref().and_then(|a| {
+            attitude::attitude(&grid, a, gamma_rate.as_deref(), pitch, pitch_acceleration)
+        });
 
         let axes = tables::axes(vehicle);
         let channel_of = |name: &str| -> Option<Vec<f64>> {

@@ -48,8 +48,14 @@ impl Display for GncReport {
             Some(e) => {
                 writeln!(
                     f,
-                    "elevon trim (limits {:.1} to {:.1} deg, trailing edge up positive)",
-                    e.delta_e_min_deg, e.delta_e_max_deg
+                    "elevon {} (limits {:.1} to {:.1} deg, trailing edge up positive)",
+                    if e.kind == "flown" {
+                        "flown (9-state elevon state)"
+                    } else {
+                        "trim"
+                    },
+                    e.delta_e_min_deg,
+                    e.delta_e_max_deg
                 )?;
                 writeln!(
                     f,
@@ -78,11 +84,47 @@ impl Display for GncReport {
                 for s in &e.saturated {
                     writeln!(f, "  BEYOND A LIMIT: {}", seg(s, " deg"))?;
                 }
+                if let Some(r) = &e.rate_peak_deg_s {
+                    writeln!(f, "  peak elevon rate {:.3} deg/s {}", r.value, at(r))?;
+                }
+                if let Some(c) = &e.command {
+                    writeln!(
+                        f,
+                        "  command (elevon_command_deg): max {:.3} deg {}; min {:.3} deg {}",
+                        c.max_deg.value,
+                        at(&c.max_deg),
+                        c.min_deg.value,
+                        at(&c.min_deg)
+                    )?;
+                    writeln!(
+                        f,
+                        "  command least authority {:.3} deg {}; beyond a limit {:.1} % of the time",
+                        c.min_authority_deg.value,
+                        at(&c.min_authority_deg),
+                        100.0 * c.beyond_limit_time_fraction
+                    )?;
+                    for s in &c.saturated {
+                        writeln!(f, "  COMMAND BEYOND A LIMIT: {}", seg(s, " deg"))?;
+                    }
+                    writeln!(
+                        f,
+                        "  peak command - flown {:.3} deg {}",
+                        c.lag_error_peak_deg.value,
+                        at(&c.lag_error_peak_deg)
+                    )?;
+                }
                 for r in &e.reversals {
                     writeln!(
                         f,
-                        "  trim reversal ({}) at Mach {:.3}, t = {:.2} s",
-                        r.direction, r.mach, r.time_s
+                        "  {} ({}) at Mach {:.3}, t = {:.2} s",
+                        if e.kind == "flown" {
+                            "deflection sign change"
+                        } else {
+                            "trim reversal"
+                        },
+                        r.direction,
+                        r.mach,
+                        r.time_s
                     )?;
                 }
                 writeln!(
@@ -134,6 +176,16 @@ impl Display for GncReport {
                         a.pitch_rate_source
                     )?,
                     None => writeln!(f, "  pitch rate: {}", a.pitch_rate_source)?,
+                }
+                match &a.pitch_acceleration_peak_deg_s2 {
+                    Some(q) => writeln!(
+                        f,
+                        "  peak pitch acceleration {:.3} deg/s^2 {} ({})",
+                        q.value,
+                        at(q),
+                        a.pitch_acceleration_source
+                    )?,
+                    None => writeln!(f, "  pitch acceleration: {}", a.pitch_acceleration_source)?,
                 }
             }
         }

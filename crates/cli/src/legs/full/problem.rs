@@ -19,7 +19,16 @@
 //! alpha_c  = u_alpha + a_h
 //! delta_c  = k_alpha (alpha_c - alpha) - k_q q                 (pitch loop, alpha = theta - gamma, Eq V.24)
 //! delta_e' = (delta_c - delta_e) / T_e,   u_a' = (u_a,c - u_a) / T_a
+//! delta_R  = u_R,gimbal + k_Ra (alpha_c - alpha) - k_Rq q        (gimbal loop, rocket phases)
 //! ```
+//!
+//! In the phases with the rocket on ([`Target::Orbit`] after `t_ign`) the
+//! gimbal control is the feed-forward of a second pitch loop on the same
+//! alpha error, so that the attitude stays controlled where the elevon loses
+//! its authority (Q -> 0 on the climb to orbit); `delta_R` is affine in the
+//! gimbal control with slope 1, so this too is a reparameterisation. The
+//! hold acts only in the air-breathing-only phase (`w(V)` times 0 once the
+//! rocket is lit): the orbit climb leaves Q = Q_D on purpose.
 //!
 //! Along any trajectory every elevon history is produced by exactly one
 //! `u_alpha` history (the map `u_alpha -> delta_c` is affine with slope
@@ -57,6 +66,8 @@ use hsv_dynamics::units::G0_FT_S2;
 use hsv_dynamics::vehicle::Vehicle;
 use hsv_dynamics::{Engines, EvalContext};
 use hsv_tpbvp::{Problem, Scales};
+
+use crate::legs::leg3::RocketThrottleMap;
 
 /// Number of states.
 pub const N: usize = 12;
@@ -112,6 +123,17 @@ pub struct Loop {
     /// Air-relative speeds where the Q-hold blend w(V) starts and reaches 1
     /// [ft/s] (cubic smoothstep between them).
     pub q_hold_blend_ft_s: [f64; 2],
+    /// Gimbal per alpha error, k_Ra [rad/rad] (rocket phases).
+    pub gimbal_k_alpha: f64,
+    /// Gimbal per pitch rate, k_Rq [rad/(rad/s)] = \[s\] (rocket phases).
+    pub gimbal_k_q_s: f64,
+    /// Dynamic pressure of the elevon loop's fade-out Q0 \[psf\]: the elevon
+    /// command is scaled by `Q/(Q + Q0)` (0: no fade).
+    pub elevon_fade_q_psf: f64,
+    /// Reaction-control pitch authority a_RCS [rad/s^2] in the rocket phases,
+    /// driven by the gimbal loop's command: `q' += a_RCS delta_R / L`
+    /// (0: none).
+    pub rcs_pitch_accel_rad_s2: f64,
 }
 
 /// The full-trajectory problem (see the module docs).
@@ -136,6 +158,8 @@ pub struct FullProblem {
     pub alpha_min_rad: f64,
     /// Elevon limits \[rad\].
     pub delta_e_limits_rad: [f64; 2],
+    /// Gimbal limit \[rad\] (the vehicle's rocket `gimbal_max`).
+    pub gimbal_max_rad: f64,
     /// Forward-integration limit \[s\].
     pub max_time_s: f64,
     /// Constraint tolerances (the solver's constraint scales).
@@ -148,6 +172,9 @@ pub struct FullProblem {
     pub cost_ref_lb: f64,
     /// Reference duration \[s\].
     pub time_ref_s: f64,
+    /// Map of the rocket throttle control `c_R` to the model's `u_R`
+    /// (leg 3's; default `Phi_R = sin^2 c_R`).
+    pub rocket_map: RocketThrottleMap,
 }
 
 /// The dual part of `x` (`x - re(x)`).
@@ -211,12 +238,14 @@ impl FullProblem {
             phi_max,
             alpha_min_rad,
             delta_e_limits_rad: [l.delta_e_min_rad, l.delta_e_max_rad],
+            gimbal_max_rad: vehicle.rocket.gimbal_max_rad,
             max_time_s,
             tol,
             control_scales: [0.05, 0.05, 0.01, 0.01],
             switch_time_ref_s: 10.0,
             cost_ref_lb: 1.0e5,
             time_ref_s: 500.0,
+            rocket_map: RocketThrottleMap::default(),
         }
     }
 
@@ -228,11 +257,59 @@ impl FullProblem {
         }
     }
 
-    /// Nine-state state and control of an augmented state and control.
-    pub fn split(x: &[f64], u: &[f64]) -> (State9, Control9) {
+    /// Whether the gimbal loop acts in `phase` (the rocket is on).
+    pub fn gimbal_loop_on(&self, phase: usize) -> bool {
+        self.model(phase).options.engines.rocket
+    }
+
+    /// Whether the dynamic-pressure hold acts in `phase` (air-breathing only).
+    pub fn hold_on(&self, phase: usize) -> bool {
+        !self.model(phase).options.engines.rocket
+    }
+
+    /// The flown gimbal `delta_R` \[rad\]: the gimbal control plus, in the
+    /// rocket phases, the gimbal loop `k_Ra (alpha_c - alpha) - k_Rq q`,
+    /// through the gimbal's limit `L` (the vehicle's `gimbal_max`) as
+    /// `L tanh(command / L)`.
+    pub fn gimbal<D: Scalar>(&self, x: &[D; N], u: &[D; M], phase: usize) -> D {
+        if !self.gimbal_loop_on(phase) {
+            return u[3];
+        }
+        let l = self.gimbal_max_rad;
+        self.gimbal_command(x, u).div(l).tanh() * l
+    }
+
+    /// The gimbal loop's command before the limit (rocket phases) \[rad\].
+    pub fn gimbal_command<D: Scalar>(&self, x: &[D; N], u: &[D; M]) -> D {
+        let g = &self.gains;
+        let vh = (x[3] * x[3] + x[4] * x[4]).sqrt();
+        let alpha = x[6] - (-x[5] / vh).atan();
+        u[3] + (u[2] + x[11] - alpha) * g.gimbal_k_alpha - x[7] * g.gimbal_k_q_s
+    }
+
+    /// The elevon loop's fade `w = Q/(Q + Q0)` and `dw/dQ` at `Q` \[psf\].
+    pub fn elevon_fade(&self, q: f64) -> (f64, f64) {
+        let q0 = self.gains.elevon_fade_q_psf;
+        if q0 <= 0.0 {
+            return (1.0, 0.0);
+        }
+        let d = q.max(0.0) + q0;
+        (q.max(0.0) / d, q0 / (d * d))
+    }
+
+    /// Nine-state state and control of an augmented state and control in
+    /// `phase` (the flown throttle and elevon, the gimbal with its loop).
+    pub fn inputs(&self, x: &[f64], u: &[f64], phase: usize) -> (State9, Control9) {
+        let xa: [f64; N] = std::array::from_fn(|i| x[i]);
+        let ua: [f64; M] = std::array::from_fn(|i| u[i]);
         (
             State9::from_column_slice(&x[..9]),
-            Control9::new(x[9], u[1], x[10], u[3]),
+            Control9::new(
+                x[9],
+                self.rocket_map.model_u_r(u[1]).0,
+                x[10],
+                self.gimbal(&xa, &ua, phase),
+            ),
         )
     }
 
@@ -266,7 +343,12 @@ impl FullProblem {
         let model = self.model(phase);
         let o = &model.options;
         let x9: [D; 9] = std::array::from_fn(|i| x[i]);
-        let u9 = [x[9], u[1], x[10], u[3]];
+        let u9 = [
+            x[9],
+            self.rocket_map.model_u_r_generic(u[1]),
+            x[10],
+            self.gimbal(x, u, phase),
+        ];
         let f9 = model.f_generic(&x9, &u9, &mut self.ctx.borrow_mut());
         let g = &self.gains;
         // alpha, Eq V.24-V.25
@@ -294,11 +376,24 @@ impl FullProblem {
                 s * s * (s * (-2.0) + 3.0)
             }
         };
-        let hold = w * ((q - self.q_d_psf) * g.q_hold_kp + qdot * g.q_hold_kd);
+        let hold = if self.hold_on(phase) {
+            w * ((q - self.q_d_psf) * g.q_hold_kp + qdot * g.q_hold_kd)
+        } else {
+            D::from(0.0)
+        };
         let alpha_c = u[2] + x[11];
-        let delta_c = (alpha_c - alpha) * g.k_alpha - x[7] * g.k_q_s;
+        let fade = if g.elevon_fade_q_psf > 0.0 {
+            q / (q + g.elevon_fade_q_psf)
+        } else {
+            D::from(1.0)
+        };
+        let delta_c = ((alpha_c - alpha) * g.k_alpha - x[7] * g.k_q_s) * fade;
         let mut f = [D::from(0.0); N];
         f[..9].copy_from_slice(&f9);
+        if self.gimbal_loop_on(phase) && g.rcs_pitch_accel_rad_s2 > 0.0 {
+            // reaction control on the gimbal loop's (limited) command
+            f[7] += u9[3] * (g.rcs_pitch_accel_rad_s2 / self.gimbal_max_rad);
+        }
         f[9] = (u[0] - x[9]) / g.throttle_lag_s;
         f[10] = (delta_c - x[10]) / g.elevon_lag_s;
         f[11] = (hold - x[11]) / g.q_hold_lag_s;
@@ -381,9 +476,11 @@ impl FullProblem {
     pub fn qdot_and_grad(&self, x: &[f64], u: &[f64], phase: usize) -> (f64, [f64; N]) {
         let mut fx = [0.0; N * N];
         let mut fu = [0.0; N * M];
-        let (x9, u9) = Self::split(x, u);
+        let (x9, u9) = self.inputs(x, u, phase);
         let e = self.model(phase).eval(&x9, &u9, &mut self.ctx.borrow_mut());
         Self::assemble(&e, &mut fx, &mut fu);
+        self.chain_rocket_map(u, &mut fu);
+        self.chain_gimbal(x, u, &e, phase, &mut fx, &mut fu);
         let o = &self.models[0].options;
         let at = o.atmosphere.eval(x[0] - o.planet.r_ref_ft);
         let (rho, d1, d2) = (at.density_slug_ft3, at.drho_dh, at.d2rho_dh2);
@@ -416,6 +513,68 @@ impl FullProblem {
             fu[r * M + 1] = e.fu[(r, 1)];
             fu[r * M + 3] = e.fu[(r, 3)];
         }
+    }
+
+    /// Scale column 1 of `fu` (rows 0..9, `df/du_R` from the model) by
+    /// `du_R/dc_R` of the rocket throttle map.
+    fn chain_rocket_map(&self, u: &[f64], fu: &mut [f64]) {
+        let (_, d) = self.rocket_map.model_u_r(u[1]);
+        for r in 0..9 {
+            fu[r * M + 1] *= d;
+        }
+    }
+
+    /// Add the gimbal loop's chain rule to rows 0..9 of `fx`/`fu` (after
+    /// [`FullProblem::assemble`], which put `df/d delta_R` in `fu`'s column 3):
+    /// `d delta_R/dx = -k_Ra d alpha/dx - k_Rq e_q + k_Ra e_{a_h}`,
+    /// `d delta_R/du_alpha = k_Ra`.
+    fn chain_gimbal(
+        &self,
+        x: &[f64],
+        u: &[f64],
+        e: &Eval9,
+        phase: usize,
+        fx: &mut [f64],
+        fu: &mut [f64],
+    ) {
+        if !self.gimbal_loop_on(phase) {
+            return;
+        }
+        let g = &self.gains;
+        let ax = Self::alpha_grad(x);
+        let xa: [f64; N] = std::array::from_fn(|i| x[i]);
+        let ua: [f64; M] = std::array::from_fn(|i| u[i]);
+        let th = (self.gimbal_command(&xa, &ua) / self.gimbal_max_rad).tanh();
+        let sech2 = 1.0 - th * th;
+        let mut dr = [0.0; N];
+        for j in 0..N {
+            dr[j] = -g.gimbal_k_alpha * ax[j] * sech2;
+        }
+        dr[7] -= g.gimbal_k_q_s * sech2;
+        dr[11] += g.gimbal_k_alpha * sech2;
+        // the reaction control adds a_RCS/L to d(q')/d delta_R
+        let rcs = g.rcs_pitch_accel_rad_s2 / self.gimbal_max_rad;
+        for r in 0..9 {
+            let c = e.fu[(r, 3)] + if r == 7 { rcs } else { 0.0 };
+            for j in 0..N {
+                fx[r * N + j] += c * dr[j];
+            }
+            fu[r * M + 2] += c * g.gimbal_k_alpha * sech2;
+            fu[r * M + 3] = c * sech2;
+        }
+    }
+
+    /// Gradient of alpha = theta - gamma over the state (11).
+    pub fn alpha_grad(x: &[f64]) -> [f64; N] {
+        let (v1, v2, v3) = (x[3], x[4], x[5]);
+        let vh = v1.hypot(v2);
+        let v2s = v1 * v1 + v2 * v2 + v3 * v3;
+        let mut ax = [0.0; N];
+        ax[3] = -v1 * v3 / (v2s * vh);
+        ax[4] = -v2 * v3 / (v2s * vh);
+        ax[5] = vh / v2s;
+        ax[6] = 1.0;
+        ax
     }
 
     /// The alpha command `u_alpha + a_h` \[rad\] of the pitch loop.
@@ -502,15 +661,22 @@ impl Problem for FullProblem {
         fx: &mut [f64],
         fu: &mut [f64],
     ) {
-        let (x9, u9) = Self::split(x, u);
+        let (x9, u9) = self.inputs(x, u, phase);
         let e = self.model(phase).eval(&x9, &u9, &mut self.ctx.borrow_mut());
         Self::assemble(&e, fx, fu);
+        self.chain_rocket_map(u, fu);
+        self.chain_gimbal(x, u, &e, phase, fx, fu);
         let g = self.gains;
         fx[9 * N + 9] = -1.0 / g.throttle_lag_s;
         fu[9 * M] = 1.0 / g.throttle_lag_s;
         // the loop rows: delta_c = k_alpha (u_alpha + a_h - alpha) - k_q q,
         // a_h' = (hold - a_h)/T_h
-        let (_, hx, hu) = self.hold_and_grad(x, &e, fx, fu);
+        let (hx, hu) = if self.hold_on(phase) {
+            let (_, hx, hu) = self.hold_and_grad(x, &e, fx, fu);
+            (hx, hu)
+        } else {
+            ([0.0; N], [0.0; M])
+        };
         let th = g.q_hold_lag_s;
         for j in 0..N {
             fx[11 * N + j] = hx[j] / th;
@@ -519,22 +685,19 @@ impl Problem for FullProblem {
         for k in 0..M {
             fu[11 * M + k] = hu[k] / th;
         }
-        let (v1, v2, v3) = (x[3], x[4], x[5]);
-        let vh = v1.hypot(v2);
-        let v2s = v1 * v1 + v2 * v2 + v3 * v3;
-        let mut ax = [0.0; N];
-        ax[3] = -v1 * v3 / (v2s * vh);
-        ax[4] = -v2 * v3 / (v2s * vh);
-        ax[5] = vh / v2s;
-        ax[6] = 1.0;
+        // delta_c = w(Q) c0, c0 = k_alpha (u_alpha + a_h - alpha) - k_q q
+        let ax = Self::alpha_grad(x);
         let te = g.elevon_lag_s;
+        let (q, qx) = self.q_and_grad(x);
+        let (w, dw) = self.elevon_fade(q);
+        let c0 = g.k_alpha * (u[2] + x[11] - Self::alpha(x)) - g.k_q_s * x[7];
         for j in 0..N {
-            fx[10 * N + j] = -g.k_alpha * ax[j] / te;
+            fx[10 * N + j] = (-g.k_alpha * ax[j] * w + c0 * dw * qx[j]) / te;
         }
-        fx[10 * N + 7] -= g.k_q_s / te;
+        fx[10 * N + 7] -= g.k_q_s * w / te;
         fx[10 * N + 10] -= 1.0 / te;
-        fx[10 * N + 11] += g.k_alpha / te;
-        fu[10 * M + 2] = g.k_alpha / te;
+        fx[10 * N + 11] += g.k_alpha * w / te;
+        fu[10 * M + 2] = g.k_alpha * w / te;
     }
     fn running_cost(&self, _t: f64, x: &[f64], u: &[f64], _phase: usize) -> f64 {
         let d = (u[0] - x[9]) / UA_REF;
@@ -561,7 +724,11 @@ impl Problem for FullProblem {
             -1.0
         };
         c[1] = self.q_and_grad(x).0 - self.q_d_psf;
-        c[2] = (self.alpha_min_rad - Self::alpha(x)) / ANGLE_PEN_SCALE_RAD;
+        // the alpha floor (the aero data's lower end) weighted by Q/Q_D: it
+        // holds alpha inside the data in dense air and fades out in vacuum,
+        // where alpha only points the rocket (as leg 3's ceiling)
+        let q = self.q_and_grad(x).0;
+        c[2] = (self.alpha_min_rad - Self::alpha(x)) / ANGLE_PEN_SCALE_RAD * (q / self.q_d_psf);
         c[3] = (x[10] - self.delta_e_limits_rad[1]) / ANGLE_PEN_SCALE_RAD;
         c[4] = (self.delta_e_limits_rad[0] - x[10]) / ANGLE_PEN_SCALE_RAD;
         c[5] = (self.models[0].options.planet.r_ref_ft - x[0]) / GROUND_PEN_SCALE_FT;
@@ -578,15 +745,14 @@ impl Problem for FullProblem {
         if self.model(phase).options.engines.airbreathing {
             cx[9] = 2.0 * x[9] / PHI_PEN_SCALE;
         }
-        cx[N..2 * N].copy_from_slice(&self.q_and_grad(x).1);
-        let (v1, v2, v3) = (x[3], x[4], x[5]);
-        let vh = v1.hypot(v2);
-        let v2s = v1 * v1 + v2 * v2 + v3 * v3;
-        let s = -1.0 / ANGLE_PEN_SCALE_RAD;
-        cx[2 * N + 3] = s * (-v1 * v3 / (v2s * vh));
-        cx[2 * N + 4] = s * (-v2 * v3 / (v2s * vh));
-        cx[2 * N + 5] = s * (vh / v2s);
-        cx[2 * N + 6] = s;
+        let (q, qx) = self.q_and_grad(x);
+        cx[N..2 * N].copy_from_slice(&qx);
+        let ax = Self::alpha_grad(x);
+        let w = q / self.q_d_psf;
+        let floor = (self.alpha_min_rad - Self::alpha(x)) / ANGLE_PEN_SCALE_RAD;
+        for j in 0..N {
+            cx[2 * N + j] = -ax[j] / ANGLE_PEN_SCALE_RAD * w + floor * qx[j] / self.q_d_psf;
+        }
         cx[3 * N + 10] = 1.0 / ANGLE_PEN_SCALE_RAD;
         cx[4 * N + 10] = -1.0 / ANGLE_PEN_SCALE_RAD;
         cx[5 * N] = -1.0 / GROUND_PEN_SCALE_FT;
