@@ -273,3 +273,59 @@ fn ctrl_c_during_the_previous_leg_keeps_its_best_iterate() {
         assert_eq!(names, ["leg1.toml", "leg2.mcap", "leg2.toml"]);
     }
 }
+
+/// Ctrl-C while a leg-3 config is still solving leg 2 on the way (the
+/// shipped leg 1, a copy of leg2.toml that does not converge): leg 3 is not
+/// started; leg 2's best iterate is reported (`leg: 2`, `not_started_leg: 3`)
+/// and its history written to the `-o` path, exit 130.
+#[test]
+fn ctrl_c_during_leg_2_of_a_leg_3_config_keeps_its_best_iterate() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(cases().join("leg1.toml"), dir.path().join("leg1.toml")).unwrap();
+    let leg2: String = std::fs::read_to_string(cases().join("leg2.toml"))
+        .unwrap()
+        .lines()
+        .map(|l| match l.split('=').next().map(str::trim) {
+            Some("tol_optimality") => "tol_optimality = 1e-12".to_string(),
+            Some("max_iterations") => "max_iterations = 1000000".to_string(),
+            _ => l.to_string(),
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    assert!(leg2.contains("tol_optimality = 1e-12"));
+    std::fs::write(dir.path().join("leg2.toml"), leg2).unwrap();
+    let leg3 = std::fs::read_to_string(cases().join("leg3.toml")).unwrap();
+    assert!(leg3.contains("previous_leg_config = \"leg2.toml\""));
+    let cfg = dir.path().join("leg3.toml");
+    std::fs::write(&cfg, leg3).unwrap();
+    let out = dir.path().join("leg3.mcap");
+    let mut child = spawn(&[
+        "solve",
+        "--leg",
+        "3",
+        cfg.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    // leg 1 takes about 1 s alone (a few on a loaded CI machine); then leg 2
+    // runs until interrupted
+    std::thread::sleep(Duration::from_secs(10));
+    assert!(child.try_wait().unwrap().is_none(), "ended before SIGINT");
+    sigint(&child);
+    let status = wait(&mut child, Duration::from_secs(120));
+    let (stdout, stderr) = read_all(&mut child);
+    assert_eq!(status.code(), Some(130), "stderr: {stderr}");
+    assert!(
+        stderr.contains("while solving leg 2 on the way") && stderr.contains("leg 3 not started"),
+        "{stderr}"
+    );
+    let v: serde_json::Value = serde_json::from_str(stdout.trim()).unwrap();
+    assert_eq!(v["interrupted"], true);
+    assert_eq!(v["leg"], 2);
+    assert_eq!(v["not_started_leg"], 3);
+    let h = hsv_cli::histories::read_mcap(&out).unwrap();
+    assert_eq!(h.summary.source, "leg 2");
+    assert_eq!(h.summary.extra["interrupted"], true);
+    assert!(h.len() > 2);
+}

@@ -783,8 +783,9 @@ fn run_leg(leg: u32, args: &SolveArgs, out: &mut dyn Write) -> Result<(), CliErr
     }
 }
 
-/// `hsv solve --full CONFIG`: the legs (leg 2 with its leg 1) solved and
-/// joined, then the 9-state full trajectory ([`crate::legs::full`]).
+/// `hsv solve --full CONFIG`: the legs (legs 1-2 or 1-3, as the config's
+/// `legs_config`) solved and joined, then the 9-state full trajectory
+/// ([`crate::legs::full`]).
 fn run_full(args: &SolveArgs, out: &mut dyn Write) -> Result<(), CliError> {
     use std::io::IsTerminal;
     let path = args
@@ -819,7 +820,12 @@ fn run_full(args: &SolveArgs, out: &mut dyn Write) -> Result<(), CliError> {
         writeln!(out, "{json}").map_err(io_error)?;
     } else {
         let w = |out: &mut dyn Write, s: String| writeln!(out, "{s}").map_err(io_error);
-        w(out, "full          legs 1-2 joined, 9-state model".into())?;
+        let what = if sum.target == "orbit" {
+            "legs 1-3 joined, 9-state model, to orbit"
+        } else {
+            "legs 1-2 joined, 9-state model"
+        };
+        w(out, format!("full          {what}"))?;
         w(out, format!("converged     {}", sum.converged))?;
         w(out, format!("iterations    {}", sum.iterations))?;
         w(
@@ -837,6 +843,15 @@ fn run_full(args: &SolveArgs, out: &mut dyn Write) -> Result<(), CliError> {
             ),
         )?;
         w(out, format!("final time    {:.3} s", sum.final_time_s))?;
+        if !sum.switch_times_s.is_empty() {
+            w(
+                out,
+                format!(
+                    "switch times  {:?} s (rocket ignition, air-breathing shutdown)",
+                    sum.switch_times_s
+                ),
+            )?;
+        }
         for (n, v) in &sum.terminal {
             w(out, format!("terminal      {n} = {v:.4e}"))?;
         }

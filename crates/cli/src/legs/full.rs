@@ -1309,6 +1309,7 @@ impl FullSummary {
         }
         serde_json::json!({
             "full": true,
+            "leg": "full",
             "target": self.target,
             "inertial_speed_ft_s": self.inertial_speed_ft_s,
             "converged": self.converged,

@@ -1512,7 +1512,16 @@ pub fn setup_config(
                 ),
             ));
         }
-        let sum = super::solve_config(pcfg, observer)?;
+        let (pst, sum) = super::solve_config_with_setup(pcfg, observer)?;
+        if sum.solution.interrupted {
+            // Ctrl-C while leg 2 was solving: report its best iterate
+            return Err(LegError::PreviousInterrupted {
+                file: cfg.file.clone(),
+                next: 3,
+                setup: Box::new(pst),
+                summary: Box::new(sum),
+            });
+        }
         if sum.failure.is_some() || !sum.converged {
             return Err(LegError::Solve {
                 file: cfg.file.clone(),
