@@ -487,8 +487,8 @@ fn short_period_derivatives_along_the_legs() {
     }
 }
 
-/// The shipped full trajectories, legs solved on the way (slow: about 2 min
-/// each on the 2-core machine; `cargo test -p hsv-cli --release --test full
+/// The shipped full trajectories, legs solved on the way (slow: 1.5 min to
+/// orbit, 3-4 min for legs 1-2 joined, on the 2-core machine; `cargo test -p hsv-cli --release --test full
 /// -- --ignored shipped`): the 9-state solve's propellant does not exceed
 /// the sum over the legs it starts from, and its terminal conditions, Q
 /// limit and elevon limits hold.
@@ -544,6 +544,7 @@ fn shipped_full_legs_1_2_beat_the_legs() {
     let sum = shipped_full("full-leg2.toml");
     let t = |n: &str| sum.terminal.iter().find(|(k, _)| k == n).unwrap().1;
     assert_eq!(sum.target, "leg2_end");
+    assert!(sum.converged, "{:?}", sum.failure);
     assert!(t("q_minus_q_target_psf").abs() < 1.0, "{:?}", sum.terminal);
     assert!(t("qdot_psf_s").abs() < 0.5, "{:?}", sum.terminal);
 }
