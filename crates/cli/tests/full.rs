@@ -249,6 +249,61 @@ fn forward(p: &dyn Problem, g: &Guess, gains: &[f64], method: Method) -> (f64, V
     (s.cost, s.psi.clone())
 }
 
+/// A smooth direction over the control nodes: `amp[i] * shape_i(t)` for
+/// control `i` (`t` scaled to [0, 1] over the history).
+fn direction(g: &Guess, amp: [f64; M]) -> Vec<f64> {
+    let nn = g.controls.n_nodes();
+    let t_end = g.controls.node_time(nn - 1);
+    (0..nn * M)
+        .map(|k| {
+            let t = g.controls.node_time(k / M) / t_end;
+            amp[k % M]
+                * match k % M {
+                    0 => (3.0 * t).cos(),
+                    1 => (2.0 * t).sin(),
+                    2 => 1.0 + (5.0 * t).sin(),
+                    _ => (4.0 * t).cos(),
+                }
+        })
+        .collect()
+}
+
+/// The sweep's predicted changes `(dJ, dPsi_0, dPsi_1)` along `du`.
+fn predicted(sw: &Sweep, du: &[f64]) -> [f64; 3] {
+    let nn = du.len() / M;
+    let psi = |c: usize| -> f64 {
+        (0..nn)
+            .map(|k| {
+                (0..M)
+                    .map(|i| sw.g_psi[(k * 2 + c) * M + i] * du[k * M + i])
+                    .sum::<f64>()
+            })
+            .sum()
+    };
+    [
+        sw.g_j.iter().zip(du).map(|(a, b)| a * b).sum(),
+        psi(0),
+        psi(1),
+    ]
+}
+
+/// `(J, Psi_0, Psi_1)` of a forward sweep with the controls moved by `e du`.
+fn moved(
+    p: &dyn Problem,
+    g: &Guess,
+    du: &[f64],
+    e: f64,
+    gains: &[f64],
+    method: Method,
+) -> [f64; 3] {
+    let mut gg = g.clone();
+    for (v, d) in gg.controls.values_mut().iter_mut().zip(du) {
+        *v += e * d;
+    }
+    let (j, psi) = forward(p, &gg, gains, method);
+    [j, psi[0], psi[1]]
+}
+
 /// The backward sweep's node gradients of J, Q - Q_D and dQ/dt along a smooth
 /// direction in the controls against Richardson differences of forward sweeps
 /// (the cutoff moving), with every loop on.
@@ -260,30 +315,9 @@ fn adjoint_gradients_match_finite_differences() {
     let gains = vec![1.0; p.n_inequalities()];
     let mut g = st.guess.clone();
     let sw = sweep_once(p, &mut g, &gains, method).unwrap();
-    let nn = g.controls.n_nodes();
-    let t_end = g.controls.node_time(nn - 1);
-    let du: Vec<f64> = (0..nn * M)
-        .map(|k| {
-            let t = g.controls.node_time(k / M) / t_end;
-            match k % M {
-                0 => 0.02 * (3.0 * t).cos(),
-                2 => 0.002 * (1.0 + (5.0 * t).sin()),
-                _ => 0.0,
-            }
-        })
-        .collect();
-    let pred_j: f64 = sw.g_j.iter().zip(&du).map(|(a, b)| a * b).sum();
-    let pred: Vec<f64> = (0..2)
-        .map(|c| {
-            (0..nn)
-                .map(|k| {
-                    (0..M)
-                        .map(|i| sw.g_psi[(k * 2 + c) * M + i] * du[k * M + i])
-                        .sum::<f64>()
-                })
-                .sum()
-        })
-        .collect();
+    let du = direction(&g, [0.02, 0.0, 0.002, 0.0]);
+    let [pred_j, pred0, pred1] = predicted(&sw, &du);
+    let pred = [pred0, pred1];
     let mut fd = vec![0.0; 3];
     let step: f64 = std::env::var("FULL_FD_STEP")
         .ok()
@@ -291,14 +325,7 @@ fn adjoint_gradients_match_finite_differences() {
         .unwrap_or(1e-3);
     hsv_fdcheck::jacobian(
         &mut |e: &[f64], out: &mut [f64]| {
-            let mut gg = g.clone();
-            for (v, d) in gg.controls.values_mut().iter_mut().zip(&du) {
-                *v += e[0] * d;
-            }
-            let (j, psi) = forward(p, &gg, &gains, method);
-            out[0] = j;
-            out[1] = psi[0];
-            out[2] = psi[1];
+            out.copy_from_slice(&moved(p, &g, &du, e[0], &gains, method));
         },
         &[0.0],
         &[step],
@@ -311,11 +338,10 @@ fn adjoint_gradients_match_finite_differences() {
         "dJ {pred_j:.6e} vs {:.6e}, dQ {:.6e} vs {:.6e}, dQdot {:.6e} vs {:.6e}: relative errors {errs:?}",
         fd[0], pred[0], fd[1], pred[1], fd[2]
     );
-    // measured (Richardson steps 1e-1 / 1e-2 / 1e-3): dJ 2.7e-5 / 2.1e-5 / 5.0e-7,
-    // dQ 2.7e-7 / 1.2e-7 / 1.8e-7, d(dQ/dt) 6.3e-6 / 7.2e-6 / 6.9e-6: the dQ/dt
-    // row keeps a step-independent 7e-6 residue (not found yet; docs/LEGS.md)
-    assert!(errs[0] < 2e-6 && errs[1] < 2e-6, "{errs:?}");
-    assert!(errs[2] < 2e-5, "{errs:?}");
+    // measured (Richardson steps 1e-1 / 1e-2 / 1e-3): dJ 1.1e-5 / 3.8e-7 / 1.7e-7,
+    // dQ 6.8e-8 / 2.1e-7 / 4.0e-8, d(dQ/dt) 5.0e-7 / 8.0e-7 / 9.4e-8 (with the
+    // time-based guess; the tracking-law guess left a 7e-6 dQ/dt residue)
+    assert!(errs.iter().all(|&e| e < 2e-6), "{errs:?}");
 }
 
 /// The orbit target's gradients: node gradients of J, r - r_targ and v3
@@ -337,42 +363,11 @@ fn orbit_target_adjoint_gradients_match_finite_differences() {
     let sw = sweep_once(p, &mut g, &gains, method).unwrap();
     eprintln!("cutoff at {:.2} s", sw.tau);
     assert!(sw.tau > 10.0 && sw.tau < 1000.0, "cutoff {} s", sw.tau);
-    let nn = g.controls.n_nodes();
-    let t_end = g.controls.node_time(nn - 1);
-    let du: Vec<f64> = (0..nn * M)
-        .map(|k| {
-            let t = g.controls.node_time(k / M) / t_end;
-            match k % M {
-                0 => 0.02 * (3.0 * t).cos(),
-                1 => 0.05 * (2.0 * t).sin(),
-                2 => 0.002 * (1.0 + (5.0 * t).sin()),
-                _ => 0.002 * (4.0 * t).cos(),
-            }
-        })
-        .collect();
-    let pred_j: f64 = sw.g_j.iter().zip(&du).map(|(a, b)| a * b).sum();
-    let pred: Vec<f64> = (0..2)
-        .map(|c| {
-            (0..nn)
-                .map(|k| {
-                    (0..M)
-                        .map(|i| sw.g_psi[(k * 2 + c) * M + i] * du[k * M + i])
-                        .sum::<f64>()
-                })
-                .sum()
-        })
-        .collect();
+    let du = direction(&g, [0.02, 0.05, 0.002, 0.002]);
+    let [pred_j, pred0, pred1] = predicted(&sw, &du);
+    let pred = [pred0, pred1];
     let fd = hsv_fdcheck::central_jacobian(
-        |e, out| {
-            let mut gg = g.clone();
-            for (v, d) in gg.controls.values_mut().iter_mut().zip(&du) {
-                *v += e[0] * d;
-            }
-            let (j, psi) = forward(p, &gg, &gains, method);
-            out[0] = j;
-            out[1] = psi[0];
-            out[2] = psi[1];
-        },
+        |e, out| out.copy_from_slice(&moved(p, &g, &du, e[0], &gains, method)),
         &[0.0],
         3,
         1e-3,
