@@ -13,6 +13,7 @@ use hsv_cli::commands::solve::RunError;
 use hsv_cli::config::ConfigError as LegConfigError;
 use hsv_cli::histories::HistoryError as McapHistoryError;
 use hsv_cli::legs::LegError;
+use hsv_cli::legs::full::FullError;
 use hsv_dynamics::vehicle::VehicleError;
 use hsv_tables::TableError;
 use pyo3::exceptions::{PyOSError, PyRuntimeError, PyUserWarning, PyValueError};
@@ -98,6 +99,14 @@ pub fn run_error(e: RunError) -> PyErr {
         }
         // vehicle file, guess schedule: the config's inputs
         RunError::Leg(_) => ConfigError::new_err(text),
+        RunError::Full(FullError::Config(c)) => config_error(c),
+        RunError::Full(
+            FullError::Solve { .. }
+            | FullError::LegNotConverged { .. }
+            | FullError::Legs(LegError::Solve { .. }),
+        ) => SolveError::new_err(text),
+        // the legs' vehicle or guess, the full trajectory's guess
+        RunError::Full(_) => ConfigError::new_err(text),
         RunError::Output { source, .. } => match source {
             McapHistoryError::Io { .. } => PyOSError::new_err(text),
             _ => HistoryError::new_err(text),

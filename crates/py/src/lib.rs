@@ -45,6 +45,7 @@ fn _hsv(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(atmosphere::atmosphere, m)?)?;
     m.add_function(wrap_pyfunction!(solve::solve_leg, m)?)?;
     m.add_function(wrap_pyfunction!(solve::solve_problem, m)?)?;
+    m.add_function(wrap_pyfunction!(solve::solve_full, m)?)?;
     m.add_function(wrap_pyfunction!(solve::problem_names, m)?)?;
     m.add_function(wrap_pyfunction!(history::read_mcap, m)?)?;
     m.add("ConfigError", py.get_type::<errors::ConfigError>())?;

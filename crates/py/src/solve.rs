@@ -16,6 +16,7 @@ use std::time::{Duration, Instant};
 use hsv_cli::commands::solve as run;
 use hsv_cli::config::LegConfig;
 use hsv_cli::legs::LegError;
+use hsv_cli::legs::full::FullConfig;
 use hsv_tpbvp::{IterationRecord, Observer};
 use pyo3::exceptions::{PyKeyboardInterrupt, PyValueError};
 use pyo3::prelude::*;
@@ -191,6 +192,58 @@ pub fn solve_leg<'py>(
         history_dict(py, &r.history)?,
         r.interrupted,
     ))
+}
+
+/// Solve a full trajectory on the 9-state model (see `hsv.solve_full`).
+#[pyfunction]
+#[pyo3(name = "_solve_full", signature = (kind, source, progress=None, output=None))]
+pub fn solve_full<'py>(
+    py: Python<'py>,
+    kind: &str,
+    source: &str,
+    progress: Option<Py<PyAny>>,
+    output: Option<PathBuf>,
+) -> PyResult<Solved<'py>> {
+    let (cfg, text) = load_full_config(kind, source)?;
+    let mut obs = PyObserver::new(progress);
+    let result = py.detach(|| run::solve_full(cfg, &text, output.as_deref(), &mut obs));
+    // a Ctrl-C while the legs were solved on the way leaves no full iterate
+    let no_iterate = matches!(result, Err(run::RunError::Full(_)));
+    observer_outcome(py, &mut obs, no_iterate)?;
+    let r = result.map_err(errors::run_error)?;
+    Ok((
+        r.json.to_string(),
+        history_dict(py, &r.history)?,
+        r.interrupted,
+    ))
+}
+
+/// A `[full]` configuration from its source (as [`load_config`]).
+fn load_full_config(kind: &str, source: &str) -> PyResult<(FullConfig, String)> {
+    let text = match kind {
+        "path" => {
+            let path = Path::new(source);
+            let cfg = FullConfig::load(path).map_err(errors::config_error)?;
+            return Ok((cfg, std::fs::read_to_string(path).unwrap_or_default()));
+        }
+        "toml" => source.to_string(),
+        "json" => {
+            let value: serde_json::Value = serde_json::from_str(source).map_err(|e| {
+                errors::ConfigError::new_err(format!("<dict>: not a configuration: {e}"))
+            })?;
+            toml::to_string(&value).map_err(|e| {
+                errors::ConfigError::new_err(format!("<dict>: not representable as TOML ({e})"))
+            })?
+        }
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "config kind `{other}`: expected \"path\", \"toml\" or \"json\""
+            )));
+        }
+    };
+    let name = if kind == "toml" { "<string>" } else { "<dict>" };
+    let cfg = FullConfig::parse(&text, name).map_err(errors::config_error)?;
+    Ok((cfg, text))
 }
 
 /// Solve a benchmark problem (see `hsv.solve_problem`).

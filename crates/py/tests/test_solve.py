@@ -349,3 +349,33 @@ def test_leg3_from_python_reports_switch_times_and_orbit_terminals(tmp_path):
                                     check=True, capture_output=True, text=True).stdout)
     assert_close({k: v for k, v in s.items() if k not in VOLATILE},
                  {k: v for k, v in cli.items() if k not in VOLATILE})
+
+
+def test_full_trajectory_from_python_equals_the_cli(tmp_path):
+    """hsv.solve_full on a short full trajectory (legs 1-2 joined to 3000 ft/s, 5 iterations):
+    the summary's keys and figures equal ``hsv solve --full --json`` on the same files, and
+    the histories carry the 9-state channels (pitch rate, elevon, gimbal, forces)."""
+    leg2 = LEG2.read_text()
+    leg2 = leg2.replace('previous_leg_config = "leg1.toml"', f'previous_leg_config = "{LEG1.as_posix()}"')
+    leg2 = re.sub(r"(?m)^v_target_ft_s\s*=.*$", "v_target_ft_s = 3000.0", leg2)
+    leg2 = re.sub(r"(?m)^intervals\s*=.*$", "intervals = 40", leg2)
+    assert "v_target_ft_s = 3000.0" in leg2 and LEG1.as_posix() in leg2
+    (tmp_path / "leg2.toml").write_text(leg2)
+    cfg = tmp_path / "full.toml"
+    cfg.write_text('[full]\nlegs_config = "leg2.toml"\nv_target_ft_s = 3000.0\nintervals = 40\nmax_iterations = 5\n')
+    out = tmp_path / "full.mcap"
+    r = hsv.solve_full(cfg, output=out)
+    s = r.summary
+    assert s["leg"] == "full" and s["target"] == "leg2_end" and s["iterations"] == 5
+    assert set(s["terminal"]) == {"q_minus_q_target_psf", "qdot_psf_s"}
+    assert 0.0 < s["propellant_lb"] < 1.1 * s["legs_sum_propellant_lb"]
+    for channel in ("pitch_rate_deg_s", "elevon_deg", "gimbal_deg", "lift_lbf", "thrust_lbf"):
+        assert np.all(np.isfinite(r[channel])), channel
+    assert out.exists()
+    cli = json.loads(subprocess.run([HSV, "solve", "--full", str(cfg), "--json"],
+                                    check=True, capture_output=True, text=True).stdout)
+    volatile = VOLATILE | {"legs_wall_s"}
+    assert_close({k: v for k, v in s.items() if k not in volatile},
+                 {k: v for k, v in cli.items() if k not in volatile})
+    with pytest.raises(hsv.ConfigError, match="full.max_step_s"):
+        hsv.solve_full("[full]\nlegs_config = \"leg2.toml\"\nmax_step_s = 0.0\n")

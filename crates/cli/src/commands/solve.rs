@@ -166,6 +166,10 @@ pub enum RunError {
         /// Solver message (one line).
         message: String,
     },
+    /// Set-up or solve of a full trajectory (config, the legs on the way,
+    /// guess, solver without an iterate).
+    #[error(transparent)]
+    Full(#[from] crate::legs::full::FullError),
     /// The history could not be built or written to the output file.
     #[error("{path}: {source}")]
     Output {
@@ -220,6 +224,48 @@ pub struct LegRun {
     pub history: History,
     /// The solve was stopped by [`Observer::stop_requested`].
     pub interrupted: bool,
+}
+
+/// A finished full-trajectory solve (converged, stopped at the iteration
+/// limit, interrupted, or stopped by a step-control failure with the best
+/// iterate).
+#[derive(Debug)]
+pub struct FullRun {
+    /// The summary (with the solver's solution).
+    pub summary: crate::legs::full::FullSummary,
+    /// The `--json` object.
+    pub json: Value,
+    /// The history (as written to the MCAP file, if one was asked for).
+    pub history: History,
+    /// The solve was stopped by [`Observer::stop_requested`].
+    pub interrupted: bool,
+}
+
+/// `hsv solve --full CONFIG` as a library call (the CLI and the Python
+/// wheel's `hsv.solve_full`): the legs solved on the way and joined, the
+/// 9-state solve, the `--json` object and the history, written atomically to
+/// `output` when given (also for an interrupted or step-failed solve: the
+/// best iterate).
+pub fn solve_full(
+    cfg: crate::legs::full::FullConfig,
+    config_text: &str,
+    output: Option<&Path>,
+    observer: &mut dyn Observer,
+) -> Result<FullRun, RunError> {
+    let (setup, sum) = crate::legs::full::solve_config(cfg, observer)?;
+    let written = output.map(|p| p.display().to_string());
+    let mut json = sum.to_json(written.as_deref());
+    let interrupted = sum.solution.interrupted;
+    json["interrupted"] = Value::Bool(interrupted);
+    let mut history = crate::legs::full::history(&setup, &sum, config_text)
+        .map_err(|e| output_error(output, e))?;
+    finish_history(&mut history, &json, output)?;
+    Ok(FullRun {
+        summary: sum,
+        json,
+        history,
+        interrupted,
+    })
 }
 
 /// A finished benchmark solve.
@@ -804,18 +850,13 @@ fn run_full(args: &SolveArgs, out: &mut dyn Write) -> Result<(), CliError> {
             );
         }
     });
-    let result = crate::legs::full::solve_config(cfg, &mut observer);
+    let output = args.output.as_deref();
+    let result = solve_full(cfg, &text, output, &mut observer);
     if tty {
         eprintln!();
     }
-    let (setup, sum) = result.map_err(|e| CliError::Invalid(e.to_string()))?;
-    let output = args.output.as_deref();
-    let written = output.map(|p| p.display().to_string());
-    let mut json = sum.to_json(written.as_deref());
-    json["interrupted"] = Value::Bool(sum.solution.interrupted);
-    let mut history = crate::legs::full::history(&setup, &sum, &text)
-        .map_err(|e| CliError::from(output_error(output, e)))?;
-    finish_history(&mut history, &json, output).map_err(CliError::from)?;
+    let run = result?;
+    let (sum, json) = (&run.summary, &run.json);
     if args.json {
         writeln!(out, "{json}").map_err(io_error)?;
     } else {

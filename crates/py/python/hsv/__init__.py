@@ -6,7 +6,8 @@ Vectorized over whole numpy arrays; the Rust code runs with the GIL released.
 * ``hsv.atmosphere``: standard atmospheres (US 1976, the seed's 1-km table, a C2 spline).
 * ``hsv.Vehicle``: vehicle data and the seed's 7- and 9-state models with analytic Jacobians.
 * ``hsv.solve``: an ascent leg from its TOML config, as ``hsv solve --leg N`` (progress
-  callback, Ctrl-C keeps the best iterate); ``hsv.solve_problem``: the benchmark problems.
+  callback, Ctrl-C keeps the best iterate); ``hsv.solve_full``: the 9-state full trajectory,
+  as ``hsv solve --full``; ``hsv.solve_problem``: the benchmark problems.
 * ``hsv.read_mcap``: a history file written by ``hsv solve -o OUT.mcap``; both return an
   ``hsv.Result`` (``summary``, ``histories`` as numpy arrays, ``iterations``).
 
@@ -41,7 +42,7 @@ from ._hsv import (
     __version__,
     atmosphere,
 )
-from ._result import PROBLEMS, Result, read_mcap, solve, solve_problem
+from ._result import PROBLEMS, Result, read_mcap, solve, solve_full, solve_problem
 
 __all__ = [
     "Table",
@@ -49,6 +50,7 @@ __all__ = [
     "atmosphere",
     "solve",
     "solve_problem",
+    "solve_full",
     "read_mcap",
     "Result",
     "PROBLEMS",

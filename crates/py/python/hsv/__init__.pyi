@@ -12,6 +12,7 @@ __all__ = [
     "atmosphere",
     "solve",
     "solve_problem",
+    "solve_full",
     "read_mcap",
     "Result",
     "PROBLEMS",
@@ -251,6 +252,15 @@ def solve_problem(
     output: _Path | None = None,
 ) -> Result:
     """Solve a benchmark problem (one of PROBLEMS) as ``hsv solve --problem NAME``."""
+
+def solve_full(
+    config: _Path | Mapping[str, Any],
+    *,
+    progress: _Progress | None = None,
+    output: _Path | None = None,
+) -> Result:
+    """Solve the full trajectory on the 9-state model as ``hsv solve --full CONFIG``: the
+    ``[full]`` config's legs solved on the way and joined (legs 1-2, or 1-3 to orbit)."""
 
 def read_mcap(path: _Path) -> Result:
     """Read a history file written by ``hsv solve -o OUT.mcap`` (the Rust reader)."""

@@ -167,8 +167,9 @@ def solve(
     the current iteration and *returns* the best iterate so far with
     ``result.interrupted = True`` (and ``summary["interrupted"]``), issuing an
     ``hsv.InterruptedWarning``; the MCAP file, if asked for, holds that iterate. A Ctrl-C
-    while a leg-2 config is solving leg 1 on the way raises KeyboardInterrupt (there is no
-    leg-2 iterate yet). Python delivers signals to the main thread only: a solve running in
+    while a leg-2 config is solving leg 1 on the way (or a leg-3 config leg 2) returns that
+    earlier leg's best iterate the same way (``summary["leg"]`` is that leg,
+    ``summary["not_started_leg"]`` the one asked for). Python delivers signals to the main thread only: a solve running in
     another thread is not interrupted by Ctrl-C (stop it from ``progress`` by raising
     KeyboardInterrupt there).
 
@@ -189,6 +190,42 @@ def solve(
     kind, source = _config_source(config)
     out = None if output is None else os.fspath(output)
     return _finish(_hsv._solve_leg(kind, source, leg, progress, out), output)
+
+
+def solve_full(
+    config: Union[PathLike, str, Mapping[str, Any]],
+    *,
+    progress: Optional[ProgressCallback] = None,
+    output: Optional[PathLike] = None,
+) -> Result:
+    """Solve the full trajectory on the 9-state model, exactly as
+    ``hsv solve --full CONFIG [-o OUTPUT]`` does: the legs of the ``[full]`` section's
+    ``legs_config`` (a leg-2 config: legs 1-2; a leg-3 config: legs 1-3, to orbit) are
+    solved on the way and joined, then the 9-state problem is solved from them.
+
+    Args:
+        config: the ``[full]`` configuration, as for :func:`hsv.solve` (path, TOML text or
+            dict); its ``legs_config`` resolves against the file's directory (the current
+            directory for text or a dict).
+        progress, output: as for :func:`hsv.solve` (the legs' iterations come first).
+
+    Returns:
+        an :class:`hsv.Result` whose ``summary`` has the keys of ``hsv solve --full --json``
+        (``leg`` = ``"full"``, ``target``, ``propellant_lb``, ``legs_sum_propellant_lb``,
+        ``legs_propellant_lb``, ``switch_times_s``, ``terminal``, ...).
+
+    Raises:
+        hsv.ConfigError, OSError, hsv.SolveError: as :func:`hsv.solve`. A Ctrl-C while the
+        legs are solved on the way raises KeyboardInterrupt (no full-trajectory iterate yet).
+
+    Example::
+
+        r = hsv.solve_full("data/cases/full.toml")       # about 1.5 min
+        r.summary["propellant_lb"], r.summary["legs_sum_propellant_lb"], r["gimbal_deg"]
+    """
+    kind, source = _config_source(config)
+    out = None if output is None else os.fspath(output)
+    return _finish(_hsv._solve_full(kind, source, progress, out), output)
 
 
 def solve_problem(
