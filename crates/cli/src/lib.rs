@@ -13,5 +13,6 @@ pub mod histories;
 pub mod legs;
 pub mod output;
 pub mod report;
+pub mod study;
 
 pub use error::CliError;

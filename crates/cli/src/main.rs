@@ -32,6 +32,8 @@ enum Command {
     Plot(hsv_cli::commands::plot::PlotArgs),
     /// The G&C report of a history file: elevon authority, alpha and pitch rates, kinks, table ranges.
     Report(hsv_cli::commands::report::ReportArgs),
+    /// A robustness study: fly a solved nominal leg under seeded dispersions (open loop).
+    Study(hsv_cli::commands::study::StudyArgs),
 }
 
 fn main() -> ExitCode {
@@ -47,6 +49,7 @@ fn main() -> ExitCode {
         Command::Report(args) => hsv_cli::commands::report::run(args, &mut out),
         Command::Atmosphere(args) => hsv_cli::commands::atmosphere::run(args, &mut out),
         Command::Model(cmd) => hsv_cli::commands::model::run(cmd, &mut out),
+        Command::Study(args) => hsv_cli::commands::study::run(args, &mut out),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

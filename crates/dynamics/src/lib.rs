@@ -29,6 +29,7 @@ pub mod check;
 mod context;
 pub mod derived;
 pub mod dickmanns;
+pub mod dispersion;
 pub mod eom;
 /// The workspace's one finite-difference checker (crate `hsv-fdcheck`), re-exported.
 pub use hsv_fdcheck as fd;

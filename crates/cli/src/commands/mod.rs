@@ -7,4 +7,5 @@ pub mod model;
 pub mod plot;
 pub mod report;
 pub mod solve;
+pub mod study;
 pub mod table;

@@ -1,0 +1,371 @@
+//! Open-loop replay: one sample flies the nominal leg's control history (the solver's control
+//! nodes, through the leg's own control law: the command lag and, when the leg has one, the
+//! dynamic-pressure hold loop, which then senses the sample's true Q) under its dispersions, in
+//! one forward integration ([`hsv_tpbvp::Sweep::forward`], the nominal's integrator and steps).
+//!
+//! The dispersions enter the dynamics, not a post-processing: the 7-state model is evaluated
+//! over [`hsv_dynamics::dispersion::Dispersed`] (aerodynamic and propulsion errors as functions
+//! of Mach, and the density ratio `k(h)` set from the state's altitude before every
+//! evaluation), and the initial state and mass are perturbed. The reported Q is the true
+//! dynamic pressure `k(h) rho V^2 / 2` and dQ/dt its time derivative
+//! `k dQ_model/dt + (dk/dh) h' Q_model` (Eq V.116 with the ratio).
+//!
+//! With a zero dispersion the replay is the nominal forward integration bit for bit (tested).
+
+use std::cell::RefCell;
+
+use hsv_dynamics::EvalContext;
+use hsv_dynamics::derived::{qdot7, qdot7_of_rates};
+use hsv_dynamics::dispersion::{Dispersed, Perturbation};
+use hsv_dynamics::model7::{Control7, Model7, State7};
+use hsv_dynamics::units::G0_FT_S2;
+use hsv_dynamics::vehicle::Vehicle;
+use hsv_tpbvp::{ControlHistory, Method, Problem, Scales, Sweep};
+use serde::Serialize;
+
+use super::dispersion::Sample;
+use crate::legs::LegProblem;
+
+/// Step limit of one forward integration.
+pub const MAX_STEPS: usize = 10_000_000;
+
+/// Half-width of the Q band whose exits are timed \[psf\].
+pub const Q_BAND_PSF: f64 = 5.0;
+
+/// The figures of one flown trajectory.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Outcome {
+    /// Cutoff time (leg duration) \[s\].
+    pub final_time_s: f64,
+    /// Terminal constraint Q - Q_D at the cutoff \[psf\].
+    pub q_miss_psf: f64,
+    /// Terminal constraint dQ/dt at the cutoff [psf/s].
+    pub qdot_miss_psf_s: f64,
+    /// Terminal miss in units of the leg's tolerances:
+    /// `sqrt((q_miss / tol_q)^2 + (qdot_miss / tol_qdot)^2)` [-].
+    pub miss_tol: f64,
+    /// Largest Q on the step boundaries \[psf\].
+    pub q_max_psf: f64,
+    /// Smallest Q on the step boundaries \[psf\].
+    pub q_min_psf: f64,
+    /// Time with |Q - Q_D| > 5 psf (trapezoidal over the steps) \[s\].
+    pub time_outside_5psf_s: f64,
+    /// Propellant used (initial minus final mass, times g0) \[lb\].
+    pub propellant_lb: f64,
+    /// Altitude at the cutoff \[ft\].
+    pub altitude_final_ft: f64,
+}
+
+/// A copy of a leg problem's parameters (all but its evaluation context), shareable between
+/// threads, from which each worker builds its own [`LegProblem`].
+#[derive(Debug, Clone)]
+pub struct LegTemplate {
+    model: Model7<Vehicle>,
+    leg: u32,
+    x0: [f64; 9],
+    v_target_ft_s: f64,
+    q_d_psf: f64,
+    k_q: f64,
+    k_s: f64,
+    lag_s: f64,
+    phi_max: f64,
+    max_time_s: f64,
+    tol: [f64; 2],
+    cost_ref_lb: f64,
+    time_ref_s: f64,
+    q_hold: [f64; 2],
+    control_scales: [f64; 2],
+    alpha_min_rad: Option<f64>,
+}
+
+impl LegTemplate {
+    /// The parameters of `p`.
+    pub fn of(p: &LegProblem) -> Self {
+        LegTemplate {
+            model: p.model.clone(),
+            leg: p.leg,
+            x0: p.x0,
+            v_target_ft_s: p.v_target_ft_s,
+            q_d_psf: p.q_d_psf,
+            k_q: p.k_q,
+            k_s: p.k_s,
+            lag_s: p.lag_s,
+            phi_max: p.phi_max,
+            max_time_s: p.max_time_s,
+            tol: p.tol,
+            cost_ref_lb: p.cost_ref_lb,
+            time_ref_s: p.time_ref_s,
+            q_hold: p.q_hold,
+            control_scales: p.control_scales,
+            alpha_min_rad: p.alpha_min_rad,
+        }
+    }
+
+    /// A leg problem with these parameters and a fresh evaluation context.
+    pub fn build(&self) -> LegProblem {
+        let mut p = LegProblem::new(
+            self.model.clone(),
+            self.leg,
+            self.x0,
+            self.v_target_ft_s,
+            self.q_d_psf,
+            self.k_q,
+            self.k_s,
+            self.lag_s,
+            self.phi_max,
+            self.max_time_s,
+            self.tol,
+        );
+        p.cost_ref_lb = self.cost_ref_lb;
+        p.time_ref_s = self.time_ref_s;
+        p.q_hold = self.q_hold;
+        p.control_scales = self.control_scales;
+        p.alpha_min_rad = self.alpha_min_rad;
+        p
+    }
+}
+
+/// Fly `controls` on the undispersed leg `p` (the nominal), from a fresh evaluation context.
+pub fn fly_nominal(
+    p: &LegProblem,
+    controls: &ControlHistory,
+    method: Method,
+    sweep: &mut Sweep,
+) -> Result<Outcome, String> {
+    p.with_ctx(|c| *c = EvalContext::new());
+    let mut ctrl = controls.clone();
+    let gains = vec![1.0; p.n_inequalities()];
+    sweep
+        .forward(p, &mut ctrl, &[], &[], &gains, method, MAX_STEPS)
+        .map_err(|e| e.to_string())?;
+    let nb = sweep.n_boundaries();
+    let xf = sweep.state(nb - 1).to_vec();
+    let qdot_end = p.qdot_and_grad(&xf).0;
+    Ok(outcome(p, sweep, p.x0[6], |x| p.q_and_grad(x).0, qdot_end))
+}
+
+/// The initial state of `sample`: altitude, speed (along the velocity), flight-path angle and
+/// mass errors applied to the nominal `x0` (unchanged bits when they are zero).
+pub fn perturbed_x0(x0: &[f64; 9], s: &Sample) -> [f64; 9] {
+    let mut x = *x0;
+    x[0] += s.altitude_ft;
+    if s.speed_ft_s != 0.0 || s.flight_path_rad != 0.0 {
+        let vh = x[3].hypot(x[4]);
+        let v = vh.hypot(x[5]);
+        let gamma = (-x[5]).atan2(vh) + s.flight_path_rad;
+        let v2 = v + s.speed_ft_s;
+        let vh2 = v2 * gamma.cos();
+        x[3] *= vh2 / vh;
+        x[4] *= vh2 / vh;
+        x[5] = -v2 * gamma.sin();
+    }
+    x[6] += s.mass_lb / G0_FT_S2;
+    x
+}
+
+/// Fly the nominal `controls` on leg `p` under the dispersions of `sample`.
+pub fn fly_sample(
+    p: &LegProblem,
+    controls: &ControlHistory,
+    method: Method,
+    sample: Sample,
+    sweep: &mut Sweep,
+) -> Result<Outcome, String> {
+    let x0 = perturbed_x0(&p.x0, &sample);
+    let r = Replay {
+        leg: p,
+        model: Model7::new(
+            Dispersed::new(&p.model.vehicle, sample.vehicle),
+            p.model.options,
+        ),
+        density: sample.density,
+        ctx: RefCell::new(EvalContext::new()),
+        x0,
+    };
+    let mut ctrl = controls.clone();
+    let gains = vec![1.0; r.n_inequalities()];
+    sweep
+        .forward(&r, &mut ctrl, &[], &[], &gains, method, MAX_STEPS)
+        .map_err(|e| e.to_string())?;
+    let nb = sweep.n_boundaries();
+    let xf = sweep.state(nb - 1).to_vec();
+    let qdot_end = r.qdot_true(&xf);
+    Ok(outcome(p, sweep, x0[6], |x| r.q_true(x), qdot_end))
+}
+
+fn outcome(
+    p: &LegProblem,
+    sweep: &Sweep,
+    m0_slug: f64,
+    mut q_of: impl FnMut(&[f64]) -> f64,
+    qdot_end: f64,
+) -> Outcome {
+    let nb = sweep.n_boundaries();
+    let (mut qmax, mut qmin, mut outside) = (f64::NEG_INFINITY, f64::INFINITY, 0.0);
+    let mut prev: Option<(f64, f64)> = None;
+    let mut q_end = f64::NAN;
+    for b in 0..nb {
+        let q = q_of(sweep.state(b));
+        qmax = qmax.max(q);
+        qmin = qmin.min(q);
+        let out = if (q - p.q_d_psf).abs() > Q_BAND_PSF {
+            1.0
+        } else {
+            0.0
+        };
+        let t = sweep.time(b);
+        if let Some((t0, o0)) = prev {
+            outside += 0.5 * (o0 + out) * (t - t0);
+        }
+        prev = Some((t, out));
+        q_end = q;
+    }
+    let xf = sweep.state(nb - 1);
+    let q_miss = q_end - p.q_d_psf;
+    Outcome {
+        final_time_s: sweep.tau,
+        q_miss_psf: q_miss,
+        qdot_miss_psf_s: qdot_end,
+        miss_tol: (q_miss / p.tol[0]).hypot(qdot_end / p.tol[1]),
+        q_max_psf: qmax,
+        q_min_psf: qmin,
+        time_outside_5psf_s: outside,
+        propellant_lb: (m0_slug - xf[6]) * G0_FT_S2,
+        altitude_final_ft: xf[0] - p.model.options.planet.r_ref_ft,
+    }
+}
+
+/// The leg problem of one dispersed sample: the nominal leg's control law, costs and cutoff
+/// over the dispersed model (see the module docs).
+struct Replay<'a> {
+    leg: &'a LegProblem,
+    model: Model7<Dispersed<&'a Vehicle>>,
+    density: Perturbation,
+    ctx: RefCell<EvalContext>,
+    x0: [f64; 9],
+}
+
+impl Replay<'_> {
+    /// Set the density ratio at the altitude of `x`; returns `(k, dk/dh [1/ft])`.
+    #[inline]
+    fn set_density(&self, x: &[f64]) -> (f64, f64) {
+        let (p, dp) = self.density.eval(x[0] - self.model.options.planet.r_ref_ft);
+        let k = 1.0 + p;
+        self.model.vehicle.set_density_ratio(k);
+        (k, dp)
+    }
+
+    fn split(x: &[f64]) -> (State7, Control7) {
+        (
+            State7::from_column_slice(&x[..7]),
+            Control7::new(x[8], 0.0, x[7]),
+        )
+    }
+
+    /// True Q \[psf\].
+    fn q_true(&self, x: &[f64]) -> f64 {
+        let (k, _) = self.set_density(x);
+        k * self.leg.q_and_grad(x).0
+    }
+
+    /// True dQ/dt [psf/s] (a function of the augmented state).
+    fn qdot_true(&self, x: &[f64]) -> f64 {
+        let (k, dk) = self.set_density(x);
+        let (x7, u7) = Self::split(x);
+        let (qd, _) = qdot7(&self.model, &x7, &u7, &mut self.ctx.borrow_mut());
+        // h' = r' = -v_down
+        k * qd + dk * (-x[5]) * self.leg.q_and_grad(x).0
+    }
+}
+
+impl Problem for Replay<'_> {
+    fn n_states(&self) -> usize {
+        self.leg.n_states()
+    }
+    fn n_controls(&self) -> usize {
+        self.leg.n_controls()
+    }
+    fn n_constraints(&self) -> usize {
+        self.leg.n_constraints()
+    }
+    fn n_inequalities(&self) -> usize {
+        self.leg.n_inequalities()
+    }
+    fn initial_state(&self, _p: &[f64], x0: &mut [f64]) {
+        x0.copy_from_slice(&self.x0);
+    }
+    /// As [`LegProblem`]'s dynamics (same operations, so bit-identical with a zero
+    /// dispersion), over the dispersed model, the Q-hold loop sensing the true Q and dQ/dt.
+    fn dynamics(&self, _t: f64, x: &[f64], u: &[f64], _phase: usize, f: &mut [f64]) {
+        let (k, dk) = self.set_density(x);
+        let (x7, u7) = Self::split(x);
+        let f7 = self.model.f(&x7, &u7, &mut self.ctx.borrow_mut());
+        f[..7].copy_from_slice(f7.as_slice());
+        let l = self.leg;
+        let hold = if l.q_hold_on() {
+            let q = self.leg.q_and_grad(x).0;
+            let qt = k * q;
+            let qdt = k * qdot7_of_rates(&self.model, &x7, &f7) + dk * f7[0] * q;
+            l.q_hold[0] * (qt - l.q_d_psf) + l.q_hold[1] * qdt
+        } else {
+            0.0
+        };
+        f[7] = (u[1] + hold - x[7]) / l.lag_s;
+        f[8] = (u[0] - x[8]) / l.lag_s;
+    }
+    /// Central differences of [`Problem::dynamics`] (so that the density ratio's altitude
+    /// gradient is included). Not used by the open-loop replay (a forward integration only).
+    fn dynamics_jacobians(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        phase: usize,
+        fx: &mut [f64],
+        fu: &mut [f64],
+    ) {
+        let (n, m) = (x.len(), u.len());
+        let mut xu = x.to_vec();
+        xu.extend_from_slice(u);
+        let j = hsv_dynamics::fd::central_jacobian(
+            |z: &[f64], y: &mut [f64]| self.dynamics(t, &z[..n], &z[n..], phase, y),
+            &xu,
+            n,
+            1e-7,
+        );
+        for r in 0..n {
+            fx[r * n..(r + 1) * n].copy_from_slice(&j[r * (n + m)..r * (n + m) + n]);
+            fu[r * m..(r + 1) * m].copy_from_slice(&j[r * (n + m) + n..(r + 1) * (n + m)]);
+        }
+    }
+    /// The nominal leg's running cost (model-atmosphere Q; only the unreported cost
+    /// quadrature uses it).
+    fn running_cost(&self, t: f64, x: &[f64], u: &[f64], phase: usize) -> f64 {
+        self.leg.running_cost(t, x, u, phase)
+    }
+    fn inequalities(&self, t: f64, x: &[f64], u: &[f64], phase: usize, c: &mut [f64]) {
+        self.leg.inequalities(t, x, u, phase, c)
+    }
+    fn terminal_cost(&self, t: f64, x: &[f64]) -> f64 {
+        self.leg.terminal_cost(t, x)
+    }
+    fn cutoff(&self, t: f64, x: &[f64]) -> f64 {
+        self.leg.cutoff(t, x)
+    }
+    fn cutoff_gradient(&self, t: f64, x: &[f64], omega_x: &mut [f64]) -> f64 {
+        self.leg.cutoff_gradient(t, x, omega_x)
+    }
+    fn constraints(&self, _t: f64, x: &[f64], psi: &mut [f64]) {
+        psi[0] = self.q_true(x) - self.leg.q_d_psf;
+        psi[1] = self.qdot_true(x);
+    }
+    fn max_time(&self) -> f64 {
+        self.leg.max_time()
+    }
+    fn scales(&self) -> Scales {
+        self.leg.scales()
+    }
+    fn constraint_names(&self) -> Vec<String> {
+        self.leg.constraint_names()
+    }
+}

@@ -1,0 +1,290 @@
+//! Robustness studies (issue 8, open loop): zero dispersion reproduces the nominal bit for bit,
+//! the results do not depend on the thread count or on how many samples are run, dispersions
+//! move the figures in the expected direction, and config errors name the field. On a short
+//! leg 2 (from a fixed initial state to 6000 ft/s, 40 intervals): seconds.
+
+use std::path::PathBuf;
+use std::sync::OnceLock;
+
+use hsv_cli::config::LegConfig;
+use hsv_cli::study::config::StudyConfig;
+use hsv_cli::study::dispersion::{self, Sample};
+use hsv_cli::study::replay::{fly_nominal, fly_sample};
+use hsv_cli::study::{Nominal, output, run_samples};
+use hsv_tpbvp::Sweep;
+
+fn cases() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../data/cases")
+}
+
+fn short_leg2_text() -> String {
+    std::fs::read_to_string(cases().join("leg2.toml"))
+        .unwrap()
+        .replace(
+            "[start]\nprevious_leg_config = \"leg1.toml\"",
+            "[initial_state]\nradius_ft = 20953000.0\nlongitude_deg = 279.97\nlatitude_deg = 28.87\nv_north_ft_s = 1982.0\nv_east_ft_s = -165.0\nv_down_ft_s = -200.0\nmass_lb = 285500.0\nalpha_deg = 3.8\nphi = 0.5",
+        )
+        .replace("v_target_ft_s = 20000.0", "v_target_ft_s = 6000.0")
+        .replace("intervals = 400", "intervals = 40")
+}
+
+fn short_leg2() -> LegConfig {
+    let mut cfg = LegConfig::parse(&short_leg2_text(), "leg2-short.toml").unwrap();
+    cfg.dir = cases();
+    cfg
+}
+
+fn nominal() -> &'static Nominal {
+    static N: OnceLock<Nominal> = OnceLock::new();
+    N.get_or_init(|| Nominal::solve(short_leg2()).unwrap())
+}
+
+fn study(body: &str) -> StudyConfig {
+    let text =
+        format!("[study]\nleg_config = \"leg2-short.toml\"\nseed = 11\nsamples = 12\n{body}");
+    StudyConfig::parse(&text, "study.toml").unwrap()
+}
+
+const ALL_ON: &str = "
+[study.cl]
+sigma_frac = 0.03
+mach_field_sigma_frac = 0.02
+mach_corr_length = 2.0
+[study.cd]
+sigma_frac = 0.05
+additive_sigma = 0.0005
+mach_field_sigma_frac = 0.02
+mach_corr_length = 1.5
+[study.cm]
+additive_sigma = 0.0005
+[study.ct]
+sigma_frac = 0.03
+[study.isp]
+sigma_frac = 0.03
+mach_field_sigma_frac = 0.01
+mach_corr_length = 3.0
+[study.density]
+sigma_frac = 0.02
+altitude_field_sigma_frac = 0.03
+altitude_corr_length_ft = 20000.0
+[study.initial]
+altitude_sigma_ft = 200.0
+speed_sigma_ft_s = 10.0
+flight_path_sigma_deg = 0.1
+mass_sigma_lb = 500.0
+";
+
+fn bits(v: &[f64]) -> Vec<u64> {
+    v.iter().map(|x| x.to_bits()).collect()
+}
+
+/// A zero dispersion flies the nominal trajectory bit for bit: the dispersed model, the
+/// replay problem and the rebuilt leg problem change no operation.
+#[test]
+fn zero_dispersion_reproduces_the_nominal_bit_for_bit() {
+    let (setup, summary) = hsv_cli::legs::solve_config_with_setup(short_leg2(), &mut ()).unwrap();
+    assert!(summary.converged, "{:?}", summary.failure);
+    let controls = &summary.solution.controls;
+    let method = setup.options.method;
+    // the leg problem as solved, and as rebuilt from its parameters by the study
+    let mut s0 = Sweep::new(&setup.problem);
+    let o0 = fly_nominal(&setup.problem, controls, method, &mut s0).unwrap();
+    let nom = Nominal::from_solution(
+        &setup.problem,
+        controls.clone(),
+        method,
+        true,
+        0.0,
+        "leg2-short.toml".into(),
+    )
+    .unwrap();
+    let leg = nom.template.build();
+    let mut s1 = Sweep::new(&leg);
+    let o1 = fly_nominal(&leg, controls, method, &mut s1).unwrap();
+    assert_eq!(bits(&s0.ys), bits(&s1.ys));
+    assert_eq!(o0, o1);
+    assert_eq!(o0, nom.outcome);
+    // the dispersed replay with a zero sample
+    let mut s2 = Sweep::new(&leg);
+    let o2 = fly_sample(&leg, controls, method, Sample::zero(0), &mut s2).unwrap();
+    assert_eq!(s0.ys.len(), s2.ys.len());
+    assert_eq!(bits(&s0.ys), bits(&s2.ys), "trajectory differs");
+    assert_eq!(o0, o2);
+    // the nominal's figures are the solver's: terminal constraints and propellant
+    assert_eq!(o0.q_miss_psf, summary.solution.constraints[0]);
+    assert_eq!(o0.qdot_miss_psf_s, summary.solution.constraints[1]);
+    assert_eq!(o0.propellant_lb, summary.propellant_lb);
+    assert!(
+        o0.q_miss_psf.abs() < 0.1 && o0.qdot_miss_psf_s.abs() < 0.05,
+        "{o0:?}"
+    );
+    // and a zero-dispersion study of several samples: every sample is the nominal
+    let cfg = study("");
+    let recs = run_samples(&nom, &cfg.study, 0..5, 2).unwrap();
+    for r in &recs {
+        assert_eq!(
+            r.outcome.as_ref().unwrap(),
+            &nom.outcome,
+            "sample {}",
+            r.index
+        );
+        assert!(r.dispersion.iter().all(|&v| v == 0.0));
+    }
+}
+
+/// 1 and 2 threads give identical records; a sample depends on (seed, index) only.
+#[test]
+fn results_do_not_depend_on_threads_or_sample_count() {
+    let nom = nominal();
+    let cfg = study(ALL_ON);
+    let one = run_samples(nom, &cfg.study, 0..12, 1).unwrap();
+    let two = run_samples(nom, &cfg.study, 0..12, 2).unwrap();
+    assert_eq!(one.len(), 12);
+    assert!(one.iter().all(|r| r.outcome.is_ok()), "{one:?}");
+    assert_eq!(one, two);
+    assert_eq!(output::to_csv(&one), output::to_csv(&two));
+    // a sub-range run alone gives the same samples
+    let part = run_samples(nom, &cfg.study, 7..9, 2).unwrap();
+    assert_eq!(part[..], one[7..9]);
+    // the samples do differ from each other and from the nominal
+    assert_ne!(one[0].outcome, one[1].outcome);
+    assert_ne!(one[0].outcome.as_ref().unwrap(), &nom.outcome);
+    // another seed gives other samples
+    let mut other = cfg.study.clone();
+    other.seed = 12;
+    assert_ne!(dispersion::draw(&other, 3), dispersion::draw(&cfg.study, 3));
+}
+
+/// Deterministic biases move the figures the expected way: +5 % CD costs propellant and time
+/// to reach the cutoff speed; -5 % CT likewise; a +5 % denser atmosphere raises the true Q.
+#[test]
+fn biases_move_the_figures_in_the_expected_direction() {
+    let nom = nominal();
+    let n = nom.outcome;
+    let one = |body: &str| {
+        let cfg = study(body);
+        run_samples(nom, &cfg.study, 0..1, 1).unwrap()[0]
+            .outcome
+            .clone()
+            .unwrap()
+    };
+    let cd = one("[study.cd]\nbias_frac = 0.05");
+    assert!(cd.propellant_lb > n.propellant_lb, "{cd:?} vs {n:?}");
+    assert!(cd.final_time_s > n.final_time_s);
+    assert!(cd.miss_tol > n.miss_tol);
+    let ct = one("[study.ct]\nbias_frac = -0.05");
+    assert!(ct.final_time_s > n.final_time_s, "{ct:?} vs {n:?}");
+    let rho = one("[study.density]\nbias_frac = 0.05");
+    assert!(rho.q_max_psf > n.q_max_psf + 5.0, "{rho:?} vs {n:?}");
+    assert!(rho.time_outside_5psf_s > 0.0);
+    // the relative-CD error and the propellant are strongly correlated over random samples
+    let cfg = study("[study.cd]\nsigma_frac = 0.05");
+    let recs = run_samples(nom, &cfg.study, 0..24, 2).unwrap();
+    let x: Vec<f64> = recs.iter().map(|r| r.dispersion[2]).collect();
+    let y: Vec<f64> = recs
+        .iter()
+        .map(|r| r.outcome.as_ref().unwrap().propellant_lb)
+        .collect();
+    let (mx, my) = (mean(&x), mean(&y));
+    let cov: f64 = x.iter().zip(&y).map(|(a, b)| (a - mx) * (b - my)).sum();
+    let vx: f64 = x.iter().map(|a| (a - mx) * (a - mx)).sum();
+    let vy: f64 = y.iter().map(|b| (b - my) * (b - my)).sum();
+    let corr = cov / (vx * vy).sqrt();
+    assert!(corr > 0.9, "corr(cd, propellant) = {corr}");
+    let stats = output::summarize(nom, &recs, 3);
+    assert_eq!(stats.samples, 24);
+    assert_eq!(stats.failed, 0);
+    assert_eq!(stats.worst_cases.len(), 3);
+    assert!(stats.worst_cases[0].outcome.miss_tol >= stats.worst_cases[1].outcome.miss_tol);
+    let p = stats.statistics["propellant_lb"];
+    assert!(p.min <= p.p5 && p.p5 <= p.p50 && p.p50 <= p.p95 && p.p95 <= p.max);
+}
+
+fn mean(v: &[f64]) -> f64 {
+    v.iter().sum::<f64>() / v.len() as f64
+}
+
+/// Study-file errors name the dotted field and its allowed range.
+#[test]
+fn config_errors_name_the_field() {
+    let err = |body: &str| {
+        let text = format!("[study]\nleg_config = \"x.toml\"\nseed = 1\nsamples = 3\n{body}");
+        StudyConfig::parse(&text, "s.toml").unwrap_err().to_string()
+    };
+    let e = err("[study.cd]\nsigma_frac = 2.0");
+    assert!(
+        e.contains("study.cd.sigma_frac") && e.contains("[0, 0.3]"),
+        "{e}"
+    );
+    let e = err("[study.cl]\nmach_field_sigma_frac = 0.02");
+    assert!(
+        e.contains("study.cl.mach_corr_length") && e.contains("required"),
+        "{e}"
+    );
+    let e = err("[study.density]\naltitude_corr_length_ft = 5.0");
+    assert!(e.contains("study.density.altitude_corr_length_ft"), "{e}");
+    let e = err("[study.initial]\nmass_sigma_lb = -1.0");
+    assert!(e.contains("study.initial.mass_sigma_lb"), "{e}");
+    let e = err("[study.cd]\nsigma = 0.1");
+    assert!(e.contains("s.toml") && e.contains("sigma"), "{e}");
+    let e = err("mode = \"closed_loop\"");
+    assert!(e.contains("study.mode"), "{e}");
+    let e = StudyConfig::parse(
+        "[study]\nleg_config = \"x\"\nseed = 1\nsamples = 0",
+        "s.toml",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("study.samples"), "{e}");
+}
+
+/// `hsv study CFG -o DIR --json`: the summary object, the CSV and the summary file.
+#[test]
+fn cli_writes_csv_and_summary() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("leg2-short.toml"), short_leg2_text()).unwrap();
+    let cfg = dir.path().join("study.toml");
+    std::fs::write(
+        &cfg,
+        format!("[study]\nleg_config = \"leg2-short.toml\"\nseed = 3\nsamples = 6\n{ALL_ON}"),
+    )
+    .unwrap();
+    let out = dir.path().join("out");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_hsv"))
+        .args(["study", cfg.to_str().unwrap(), "-o", out.to_str().unwrap()])
+        .args(["--json", "--threads", "2"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["samples"], 6);
+    assert_eq!(v["failed"], 0);
+    assert!(v["statistics"]["propellant_lb"]["p95"].is_number());
+    let csv = std::fs::read_to_string(out.join("study-samples.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 7);
+    assert!(csv.starts_with("index,status,final_time_s,q_miss_psf"));
+    let file: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("study-summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(file["statistics"], v["statistics"]);
+    assert_eq!(
+        v["samples_csv"],
+        out.join("study-samples.csv").display().to_string()
+    );
+    // a bad field: one line on stderr naming it, non-zero exit
+    std::fs::write(
+        &cfg,
+        "[study]\nleg_config = \"leg2-short.toml\"\nseed = 3\nsamples = 6\n[study.isp]\nsigma_frac = 0.9\n",
+    )
+    .unwrap();
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_hsv"))
+        .args(["study", cfg.to_str().unwrap(), "-o", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        e.contains("study.isp.sigma_frac") && e.lines().count() == 1,
+        "{e}"
+    );
+}

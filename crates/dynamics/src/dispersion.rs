@@ -1,0 +1,499 @@
+//! Model dispersions for robustness studies (seed Section IV.B.3: aerodynamic variations,
+//! propulsion modelling uncertainty, atmospheric disturbances): a [`VehicleModel`] wrapper,
+//! [`Dispersed`], that perturbs the outputs of any vehicle, with its partials perturbed
+//! consistently, so that the models (and so the leg problems' dynamics and Jacobians) see the
+//! dispersed vehicle without any change to their code.
+//!
+//! # What is perturbed
+//! For an aerodynamic coefficient `C` in {CL, CD, Cm} with partials over (Mach, alpha, delta_e):
+//! `C' = k_rho ((1 + e(M)) C + a(M))`, with `e` a multiplicative and `a` an additive
+//! [`Perturbation`] of Mach; `dC'/dM = k_rho (e'(M) C + (1 + e) dC/dM + a'(M))`, the alpha and
+//! delta_e partials scale by `k_rho (1 + e)`. Cmq is scaled by `k_rho` only.
+//! For the air-breathing engine, `CT' = k_rho (1 + e_T(M)) CT(phi, M, k_rho Q)` and
+//! `Isp' = (1 + e_I(M)) Isp(phi, M, k_rho Q)` (multiplicative only).
+//!
+//! `k_rho` is the atmospheric density ratio at the current altitude (true density over the
+//! model atmosphere's). Since Q = rho V^2 / 2 enters the forces only as `Q S C_L`, `Q S C_D`,
+//! `Q C_T(phi, M, Q)`, `Isp(phi, M, Q)` and the trim condition is homogeneous in the aerodynamic
+//! coefficients, scaling CL, CD, Cm, Cmq and CT by `k_rho` and evaluating the engine at
+//! `k_rho Q` is exactly flying in an atmosphere of density `k_rho rho` (speed of sound, hence
+//! Mach, unperturbed). The wrapper does not see the altitude: the caller sets `k_rho` before
+//! each evaluation with [`Dispersed::set_density_ratio`] (the study's replay problem does, from
+//! the state's altitude). The partials are exact at a frozen `k_rho`; the altitude gradient
+//! `d k_rho / dh` is *not* in the model's `f_x` (it is not needed by a forward replay; a
+//! closed-loop study needing `f_x` must add `(df/dk_rho) (dk_rho/dh)`).
+//!
+//! With every perturbation zero and `k_rho = 1` the outputs equal the inner vehicle's bit for
+//! bit (multiplications by 1.0 and additions of 0.0).
+//!
+//! ```
+//! use hsv_dynamics::dispersion::{Dispersed, Perturbation, VehicleDispersion};
+//! use hsv_dynamics::vehicle::OutOfRangeLog;
+//! use hsv_dynamics::vehicle_model::{TestVehicle, VehicleModel};
+//! let mut d = VehicleDispersion::default();
+//! d.cd.relative = Perturbation::constant(0.05); // +5 % drag at every Mach
+//! let v = Dispersed::new(TestVehicle::new(), d);
+//! v.set_density_ratio(1.02); // 2 % denser air than the model atmosphere
+//! let mut log = OutOfRangeLog::default();
+//! let a = v.aero(6.0, 0.05, 0.0, &mut log);
+//! let b = TestVehicle::new().aero(6.0, 0.05, 0.0, &mut log);
+//! assert!((a.cd / b.cd - 1.05 * 1.02).abs() < 1e-12);
+//! ```
+
+use std::cell::Cell;
+
+use crate::vehicle::{Aero, Limits, MassProperties, OutOfRangeLog, Propulsion, Reference, Rocket};
+use crate::vehicle_model::VehicleModel;
+
+/// One Fourier mode `amplitude cos(wavenumber x + phase)` of a [`Perturbation`].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FourierMode {
+    /// Amplitude (units of the perturbed quantity).
+    pub amplitude: f64,
+    /// Angular wavenumber [rad per unit of the argument].
+    pub wavenumber: f64,
+    /// Phase \[rad\].
+    pub phase: f64,
+}
+
+/// A perturbation as a function of one variable (Mach, or altitude in ft):
+/// `p(x) = constant + sum_k a_k cos(w_k x + phi_k)`. With `K` modes of amplitude
+/// `sigma sqrt(2/K)`, `w_k ~ N(0, 1/l^2)` and `phi_k ~ U(0, 2 pi)`, `p - constant` is a
+/// random-Fourier-feature sample of a zero-mean stationary field of variance `sigma^2` and
+/// Gaussian correlation `exp(-d^2 / (2 l^2))` (correlation length `l`), C-infinity with an
+/// analytic derivative (Rahimi and Recht 2007). Evaluation allocates nothing.
+///
+/// [`Perturbation::tabulate`] samples the modes' sum and its exact derivative on a uniform grid
+/// and evaluates a cubic Hermite interpolant there (O(1) instead of one `sin_cos` per mode; the
+/// returned derivative is the interpolant's own, so partials stay consistent; outside the grid
+/// the modes are summed).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Perturbation {
+    /// Constant part (bias plus a per-sample constant draw).
+    pub constant: f64,
+    /// Fourier modes (empty: constant).
+    pub modes: Vec<FourierMode>,
+    grid: Option<Grid>,
+}
+
+/// A uniform grid of the modes' sum: (value, derivative) at `x0 + i h`.
+#[derive(Debug, Clone, PartialEq)]
+struct Grid {
+    x0: f64,
+    h: f64,
+    inv_h: f64,
+    knots: Vec<(f64, f64)>,
+}
+
+impl Perturbation {
+    /// A constant perturbation.
+    pub fn constant(c: f64) -> Self {
+        Self {
+            constant: c,
+            modes: Vec::new(),
+            grid: None,
+        }
+    }
+
+    /// A sum of modes plus a constant.
+    pub fn from_modes(constant: f64, modes: Vec<FourierMode>) -> Self {
+        Self {
+            constant,
+            modes,
+            grid: None,
+        }
+    }
+
+    /// The modes' sum `(value, derivative)` at `x`, summed.
+    #[inline]
+    fn modes_sum(&self, x: f64) -> (f64, f64) {
+        let (mut v, mut d) = (0.0, 0.0);
+        for m in &self.modes {
+            let (s, c) = (m.wavenumber * x + m.phase).sin_cos();
+            v += m.amplitude * c;
+            d -= m.amplitude * m.wavenumber * s;
+        }
+        (v, d)
+    }
+
+    /// Tabulate the modes on `[lo, hi]` with at most `step` between knots (no-op without modes
+    /// or when more than `max_knots` knots would be needed). The cubic Hermite interpolant
+    /// through exact values and slopes has an error below `~ (step w)^4 / 384` of the amplitude.
+    pub fn tabulate(mut self, lo: f64, hi: f64, step: f64, max_knots: usize) -> Self {
+        if self.modes.is_empty() || !(hi > lo && step > 0.0) {
+            return self;
+        }
+        let n = ((hi - lo) / step).ceil() as usize;
+        if n + 1 > max_knots {
+            return self;
+        }
+        let h = (hi - lo) / n as f64;
+        // each mode by rotation from knot to knot (one sin_cos per mode, not per knot; the
+        // rounding drift over 1e5 knots is ~1e-11 of the amplitude)
+        let mut knots = vec![(0.0, 0.0); n + 1];
+        for m in &self.modes {
+            let (mut s, mut c) = (m.wavenumber * lo + m.phase).sin_cos();
+            let (sr, cr) = (m.wavenumber * h).sin_cos();
+            for k in knots.iter_mut() {
+                k.0 += m.amplitude * c;
+                k.1 -= m.amplitude * m.wavenumber * s;
+                (s, c) = (s * cr + c * sr, c * cr - s * sr);
+            }
+        }
+        self.grid = Some(Grid {
+            x0: lo,
+            h,
+            inv_h: 1.0 / h,
+            knots,
+        });
+        self
+    }
+
+    /// True when the perturbation is identically zero.
+    pub fn is_zero(&self) -> bool {
+        self.constant == 0.0 && self.modes.iter().all(|m| m.amplitude == 0.0)
+    }
+
+    /// Value and derivative at `x`.
+    #[inline]
+    pub fn eval(&self, x: f64) -> (f64, f64) {
+        if self.modes.is_empty() {
+            return (self.constant, 0.0);
+        }
+        if let Some(g) = &self.grid {
+            let u = (x - g.x0) * g.inv_h;
+            if u >= 0.0 && u < (g.knots.len() - 1) as f64 {
+                let i = u as usize;
+                let t = u - i as f64;
+                let ((y0, m0), (y1, m1)) = (g.knots[i], g.knots[i + 1]);
+                let (t2, t3) = (t * t, t * t * t);
+                let v = (2.0 * t3 - 3.0 * t2 + 1.0) * y0
+                    + (t3 - 2.0 * t2 + t) * g.h * m0
+                    + (3.0 * t2 - 2.0 * t3) * y1
+                    + (t3 - t2) * g.h * m1;
+                let d = (6.0 * t2 - 6.0 * t) * (y0 - y1) * g.inv_h
+                    + (3.0 * t2 - 4.0 * t + 1.0) * m0
+                    + (3.0 * t2 - 2.0 * t) * m1;
+                return (self.constant + v, d);
+            }
+        }
+        let (v, d) = self.modes_sum(x);
+        (self.constant + v, d)
+    }
+}
+
+/// Multiplicative and additive perturbation of one aerodynamic coefficient, functions of Mach.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct CoefficientDispersion {
+    /// Relative error `e(M)`: the coefficient is multiplied by `1 + e`.
+    pub relative: Perturbation,
+    /// Additive error `a(M)` (units of the coefficient).
+    pub additive: Perturbation,
+}
+
+impl CoefficientDispersion {
+    /// Perturb `(value, [d/dM, d/dalpha, d/ddelta_e])` at Mach `mach`, then scale by `k`.
+    #[inline]
+    fn apply(&self, mach: f64, k: f64, v: &mut f64, d: &mut [f64; 3]) {
+        let (e, de) = self.relative.eval(mach);
+        let (a, da) = self.additive.eval(mach);
+        let f = 1.0 + e;
+        d[0] = k * (de * *v + f * d[0] + da);
+        d[1] *= k * f;
+        d[2] *= k * f;
+        *v = k * (f * *v + a);
+    }
+}
+
+/// The dispersions of one sample (see the module docs for how each enters).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct VehicleDispersion {
+    /// Lift coefficient.
+    pub cl: CoefficientDispersion,
+    /// Drag coefficient.
+    pub cd: CoefficientDispersion,
+    /// Pitching-moment coefficient (about the moment reference centre).
+    pub cm: CoefficientDispersion,
+    /// Relative error of the air-breathing thrust coefficient CT against Mach.
+    pub ct_relative: Perturbation,
+    /// Relative error of the air-breathing specific impulse against Mach.
+    pub isp_relative: Perturbation,
+}
+
+/// A [`VehicleModel`] with dispersed aerodynamics and propulsion and a density ratio.
+#[derive(Debug, Clone)]
+pub struct Dispersed<V> {
+    /// The nominal vehicle.
+    pub inner: V,
+    /// The dispersions.
+    pub dispersion: VehicleDispersion,
+    density_ratio: Cell<f64>,
+}
+
+impl<V: VehicleModel> Dispersed<V> {
+    /// Wrap `inner` with `dispersion`, density ratio 1.
+    pub fn new(inner: V, dispersion: VehicleDispersion) -> Self {
+        Self {
+            inner,
+            dispersion,
+            density_ratio: Cell::new(1.0),
+        }
+    }
+
+    /// Set the density ratio `k_rho` (true over model density) used by the next evaluations.
+    #[inline]
+    pub fn set_density_ratio(&self, k: f64) {
+        self.density_ratio.set(k);
+    }
+
+    /// The density ratio in force.
+    #[inline]
+    pub fn density_ratio(&self) -> f64 {
+        self.density_ratio.get()
+    }
+
+    #[inline]
+    fn disperse_aero(&self, mach: f64, mut a: Aero) -> Aero {
+        let k = self.density_ratio.get();
+        let d = &self.dispersion;
+        d.cl.apply(mach, k, &mut a.cl, &mut a.dcl);
+        d.cd.apply(mach, k, &mut a.cd, &mut a.dcd);
+        d.cm.apply(mach, k, &mut a.cm, &mut a.dcm);
+        a.cmq *= k;
+        for v in &mut a.dcmq {
+            *v *= k;
+        }
+        a
+    }
+}
+
+impl<V: VehicleModel> VehicleModel for Dispersed<V> {
+    fn reference(&self) -> Reference {
+        self.inner.reference()
+    }
+    fn rocket(&self) -> Rocket {
+        self.inner.rocket()
+    }
+    fn limits(&self) -> Limits {
+        self.inner.limits()
+    }
+    #[inline]
+    fn aero(&self, mach: f64, alpha: f64, delta_e: f64, log: &mut OutOfRangeLog) -> Aero {
+        self.disperse_aero(mach, self.inner.aero(mach, alpha, delta_e, log))
+    }
+    #[inline]
+    fn aero_basic(&self, mach: f64, alpha: f64, log: &mut OutOfRangeLog) -> Option<Aero> {
+        // the undispersed basic part: the dispersion is applied to the combined result
+        self.inner.aero_basic(mach, alpha, log)
+    }
+    #[inline]
+    fn aero_with_basic(
+        &self,
+        basic: Option<&Aero>,
+        mach: f64,
+        alpha: f64,
+        delta_e: f64,
+        log: &mut OutOfRangeLog,
+    ) -> Aero {
+        self.disperse_aero(
+            mach,
+            self.inner.aero_with_basic(basic, mach, alpha, delta_e, log),
+        )
+    }
+    #[inline]
+    fn propulsion(&self, phi: f64, mach: f64, q_psf: f64, log: &mut OutOfRangeLog) -> Propulsion {
+        let k = self.density_ratio.get();
+        let mut p = self.inner.propulsion(phi, mach, k * q_psf, log);
+        let (et, det) = self.dispersion.ct_relative.eval(mach);
+        let (ei, dei) = self.dispersion.isp_relative.eval(mach);
+        let (ft, fi) = (k * (1.0 + et), 1.0 + ei);
+        // d/dQ of CT(phi, M, k Q): chain rule k dCT/dQ
+        p.dct = [
+            ft * p.dct[0],
+            k * det * p.ct_ft2 + ft * p.dct[1],
+            ft * (k * p.dct[2]),
+        ];
+        p.ct_ft2 *= ft;
+        p.disp = [
+            fi * p.disp[0],
+            dei * p.isp_s + fi * p.disp[1],
+            fi * (k * p.disp[2]),
+        ];
+        p.isp_s *= fi;
+        p
+    }
+    fn mass_properties(&self, mass_lbm: f64) -> MassProperties {
+        self.inner.mass_properties(mass_lbm)
+    }
+    fn is_smooth(&self) -> bool {
+        self.inner.is_smooth()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::vehicle_model::TestVehicle;
+
+    fn field(c: f64, seed: u64) -> Perturbation {
+        let modes = (0..6)
+            .map(|i| {
+                let s = (seed * 7 + i) as f64;
+                FourierMode {
+                    amplitude: 0.01 + 0.003 * s.sin(),
+                    wavenumber: 0.3 + 0.2 * (1.3 * s).cos(),
+                    phase: s,
+                }
+            })
+            .collect();
+        Perturbation::from_modes(c, modes)
+    }
+
+    fn dispersed() -> Dispersed<TestVehicle> {
+        let d = VehicleDispersion {
+            cl: CoefficientDispersion {
+                relative: field(0.03, 1),
+                additive: field(0.002, 2),
+            },
+            cd: CoefficientDispersion {
+                // tabulated (cubic Hermite) and summed fields are both checked
+                relative: field(0.05, 3).tabulate(0.0, 30.0, 0.05, 10_000),
+                additive: field(-0.001, 4),
+            },
+            cm: CoefficientDispersion {
+                relative: field(-0.02, 5),
+                additive: field(0.0005, 6),
+            },
+            ct_relative: field(-0.04, 7).tabulate(0.0, 30.0, 0.05, 10_000),
+            isp_relative: field(0.02, 8),
+        };
+        let v = Dispersed::new(TestVehicle::new(), d);
+        v.set_density_ratio(1.07);
+        v
+    }
+
+    /// The wrapper's partials against the workspace's finite-difference checker.
+    #[test]
+    fn jacobians_match_finite_differences() {
+        let v = dispersed();
+        let mut log = OutOfRangeLog::default();
+        for &(mach, alpha, de) in &[(3.0, 0.05, 0.02), (7.5, 0.1, -0.1), (14.0, 0.02, 0.2)] {
+            let x = [mach, alpha, de];
+            let a = v.aero(mach, alpha, de, &mut log);
+            let mut jac = vec![0.0; 9];
+            let mut l2 = OutOfRangeLog::default();
+            crate::fd::jacobian(
+                &mut |x: &[f64], y: &mut [f64]| {
+                    let a = v.aero(x[0], x[1], x[2], &mut l2);
+                    y.copy_from_slice(&[a.cl, a.cd, a.cm]);
+                },
+                &x,
+                &[1e-3, 1e-4, 1e-4],
+                3,
+                &mut jac,
+            );
+            let an: Vec<f64> = [a.dcl, a.dcd, a.dcm].concat();
+            let err = crate::fd::max_rel_error(&jac, &an, 1e-6);
+            assert!(err < 1e-7, "aero at {x:?}: {err:e}");
+        }
+        for &(phi, mach, q) in &[(0.5, 3.0, 900.0), (1.0, 9.0, 1100.0)] {
+            let x = [phi, mach, q];
+            let p = v.propulsion(phi, mach, q, &mut log);
+            let mut jac = vec![0.0; 6];
+            let mut l2 = OutOfRangeLog::default();
+            crate::fd::jacobian(
+                &mut |x: &[f64], y: &mut [f64]| {
+                    let p = v.propulsion(x[0], x[1], x[2], &mut l2);
+                    y.copy_from_slice(&[p.ct_ft2, p.isp_s]);
+                },
+                &x,
+                &[1e-4, 1e-3, 1e-1],
+                2,
+                &mut jac,
+            );
+            let an: Vec<f64> = [p.dct, p.disp].concat();
+            let err = crate::fd::max_rel_error(&jac, &an, 1e-6);
+            assert!(err < 1e-7, "propulsion at {x:?}: {err:e}");
+        }
+    }
+
+    /// The 7-state model over the dispersed vehicle (f_x, f_u, trim and dQ/dt gradients)
+    /// against num-dual and finite differences with the crate's checker ([`crate::check`]).
+    #[test]
+    fn model7_over_dispersed_vehicle_jacobians() {
+        use crate::model7::{Model7, ModelOptions};
+        let m = Model7::new(dispersed(), ModelOptions::default());
+        let r = crate::check::check_model7(&m, 300, 17);
+        assert!(r.samples == 300, "{r:?}");
+        for (name, w) in [
+            ("jac_vs_dual", r.jac_vs_dual),
+            ("jac_vs_fd", r.jac_vs_fd),
+            ("trim_vs_dual", r.trim_vs_dual),
+            ("qdot_vs_dual", r.qdot_vs_dual),
+        ] {
+            assert!(w.error < 1e-6, "{name}: {w:?}");
+        }
+        assert!(r.f_consistency < 1e-12, "{r:?}");
+    }
+
+    /// The tabulated field against the summed modes: values and derivatives.
+    #[test]
+    fn tabulated_field_matches_modes() {
+        let p = field(0.01, 3);
+        let t = p.clone().tabulate(0.0, 30.0, 0.1, 10_000);
+        let mut worst = [0.0f64; 2];
+        for i in 0..3000 {
+            let x = -1.0 + i as f64 * 0.0107;
+            let (a, b) = (p.eval(x), t.eval(x));
+            worst[0] = worst[0].max((a.0 - b.0).abs());
+            worst[1] = worst[1].max((a.1 - b.1).abs());
+        }
+        // amplitudes ~0.01, wavenumbers < 0.5: (0.1 * 0.5)^4 / 384 * 0.06 ~ 1e-9
+        assert!(worst[0] < 1e-8 && worst[1] < 1e-6, "{worst:?}");
+        // the interpolant's derivative is its own (finite differences of the values)
+        for &x in &[3.33, 12.71, 29.95] {
+            let h = 1e-6;
+            let fd = (t.eval(x + h).0 - t.eval(x - h).0) / (2.0 * h);
+            assert!(
+                (fd - t.eval(x).1).abs() < 1e-8,
+                "{x}: {fd} vs {:?}",
+                t.eval(x)
+            );
+        }
+    }
+
+    /// Zero dispersion and unit density ratio: the inner vehicle's outputs, bit for bit.
+    #[test]
+    fn zero_dispersion_is_identity() {
+        let inner = TestVehicle::new();
+        let v = Dispersed::new(inner, VehicleDispersion::default());
+        let mut log = OutOfRangeLog::default();
+        let (a, b) = (
+            v.aero(5.0, 0.07, 0.03, &mut log),
+            inner.aero(5.0, 0.07, 0.03, &mut log),
+        );
+        assert_eq!(format!("{a:?}"), format!("{b:?}"));
+        let (a, b) = (
+            v.propulsion(0.8, 5.0, 1000.0, &mut log),
+            inner.propulsion(0.8, 5.0, 1000.0, &mut log),
+        );
+        assert_eq!(format!("{a:?}"), format!("{b:?}"));
+    }
+
+    /// A density ratio is flying in a denser atmosphere: lift, drag and thrust scale with it.
+    #[test]
+    fn density_ratio_scales_forces() {
+        let inner = TestVehicle::new();
+        let v = Dispersed::new(inner, VehicleDispersion::default());
+        v.set_density_ratio(1.1);
+        let mut log = OutOfRangeLog::default();
+        let a = v.aero(5.0, 0.07, 0.03, &mut log);
+        let b = inner.aero(5.0, 0.07, 0.03, &mut log);
+        assert!((a.cl / b.cl - 1.1).abs() < 1e-14 && (a.cd / b.cd - 1.1).abs() < 1e-14);
+        let p = v.propulsion(0.8, 5.0, 1000.0, &mut log);
+        let pq = inner.propulsion(0.8, 5.0, 1100.0, &mut log);
+        // thrust Q CT' = (1.1 Q) CT(1.1 Q)
+        assert!((1000.0 * p.ct_ft2 - 1100.0 * pq.ct_ft2).abs() < 1e-9 * pq.ct_ft2 * 1100.0);
+        assert_eq!(p.isp_s, pq.isp_s);
+    }
+}
