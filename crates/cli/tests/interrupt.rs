@@ -161,11 +161,10 @@ fn ctrl_c_keeps_the_best_iterate_of_leg_2() {
     assert_eq!(names, ["leg2.mcap", "leg2_interrupt.toml"]);
 }
 
-/// The shipped leg-2 config next to a copy of leg1.toml that does not
-/// converge before it is interrupted (tiny optimality tolerance, no
-/// iteration limit), so the SIGINT lands in leg 1 solved on the way.
-fn leg2_with_slow_leg1(dir: &Path) -> PathBuf {
-    let leg1: String = std::fs::read_to_string(cases().join("leg1.toml"))
+/// Copy the shipped leg config `name` into `dir` so that it does not converge
+/// before it is interrupted (tiny optimality tolerance, no iteration limit).
+fn write_slow_copy(dir: &Path, name: &str) {
+    let text: String = std::fs::read_to_string(cases().join(name))
         .unwrap()
         .lines()
         .map(|l| match l.split('=').next().map(str::trim) {
@@ -175,8 +174,14 @@ fn leg2_with_slow_leg1(dir: &Path) -> PathBuf {
         })
         .collect::<Vec<_>>()
         .join("\n");
-    assert!(leg1.contains("tol_optimality = 1e-12") && leg1.contains("max_iterations = 1000000"));
-    std::fs::write(dir.join("leg1.toml"), leg1).unwrap();
+    assert!(text.contains("tol_optimality = 1e-12") && text.contains("max_iterations = 1000000"));
+    std::fs::write(dir.join(name), text).unwrap();
+}
+
+/// The shipped leg-2 config next to a slow copy of leg1.toml, so the SIGINT
+/// lands in leg 1 solved on the way.
+fn leg2_with_slow_leg1(dir: &Path) -> PathBuf {
+    write_slow_copy(dir, "leg1.toml");
     let leg2 = std::fs::read_to_string(cases().join("leg2.toml")).unwrap();
     assert!(leg2.contains("previous_leg_config = \"leg1.toml\""));
     let path = dir.join("leg2.toml");
@@ -282,18 +287,7 @@ fn ctrl_c_during_the_previous_leg_keeps_its_best_iterate() {
 fn ctrl_c_during_leg_2_of_a_leg_3_config_keeps_its_best_iterate() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::copy(cases().join("leg1.toml"), dir.path().join("leg1.toml")).unwrap();
-    let leg2: String = std::fs::read_to_string(cases().join("leg2.toml"))
-        .unwrap()
-        .lines()
-        .map(|l| match l.split('=').next().map(str::trim) {
-            Some("tol_optimality") => "tol_optimality = 1e-12".to_string(),
-            Some("max_iterations") => "max_iterations = 1000000".to_string(),
-            _ => l.to_string(),
-        })
-        .collect::<Vec<_>>()
-        .join("\n");
-    assert!(leg2.contains("tol_optimality = 1e-12"));
-    std::fs::write(dir.path().join("leg2.toml"), leg2).unwrap();
+    write_slow_copy(dir.path(), "leg2.toml");
     let leg3 = std::fs::read_to_string(cases().join("leg3.toml")).unwrap();
     assert!(leg3.contains("previous_leg_config = \"leg2.toml\""));
     let cfg = dir.path().join("leg3.toml");
