@@ -788,10 +788,11 @@ pub fn guess_controls(p: &FullProblem, j: &JoinedLegs, t: f64) -> [f64; M] {
     let [lo, hi] = p.delta_e_limits_rad;
     // ... and faded out below GUESS_ELEVON_FADE_PSF: in thin air the 7-state
     // trim (Cm = 0 whatever Q) means nothing, the gimbal holds the attitude
-    let fade = (p.q_and_grad(&xr).0 / GUESS_ELEVON_FADE_PSF).min(1.0);
+    let q_ref = p.q_and_grad(&xr).0;
+    let fade = (q_ref / GUESS_ELEVON_FADE_PSF).min(1.0);
     let de = xr[10].clamp(GUESS_ELEVON_MARGIN * lo, GUESS_ELEVON_MARGIN * hi) * fade;
     // the loop's command before its own fade w(Q) = Q/(Q + Q0)
-    let (w, _) = p.elevon_fade(p.q_and_grad(&xr).0);
+    let (w, _) = p.elevon_fade(q_ref);
     let offset = (de / w.max(1e-3) + g.k_q_s * xr[7]) / g.k_alpha;
     let phi_r = j.rocket_throttle_at(t);
     let u_r_model = p.rocket_map.model_u_r(p.rocket_map.control(phi_r)).0;
