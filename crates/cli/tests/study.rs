@@ -349,8 +349,8 @@ fn closed_loop_zero_dispersion_is_the_nominal_bit_for_bit() {
         &ClosedLoopSettings::default(),
     )
     .unwrap();
-    assert!(gains.i_inv.iter().chain(&gains.b).all(|v| v.is_finite()));
-    assert!(gains.i_inv.iter().any(|v| *v != 0.0));
+    assert!(gains.i_psipsi.iter().chain(&gains.b).all(|v| v.is_finite()));
+    assert!(gains.i_psipsi.iter().any(|v| *v != 0.0));
     let mut s0 = Sweep::new(&leg);
     let o0 = fly_nominal(&leg, &nom.controls, nom.method, &mut s0).unwrap();
     let mut w = ClosedLoopWork::default();
@@ -387,15 +387,14 @@ fn closed_loop_zero_dispersion_is_the_nominal_bit_for_bit() {
 
 /// Small dispersions: the neighboring-optimal feedback reduces the terminal constraint miss
 /// (`miss_tol`, the scaled norm of Psi) by at least 10x against the open loop in RMS
-/// (measured ratios printed). IGNORED BECAUSE IT FAILS: the law implemented reaches an RMS
-/// ratio of about 1.4 on these dispersions (docs/ROBUSTNESS.md); the 10x is not met.
-/// Run with `--ignored --nocapture` to see the figures.
+/// (measured ratios printed with `--nocapture`), over 16 samples with every small dispersion
+/// on at once (aerodynamics, propulsion, density with its altitude field, initial state), and
+/// no sample is made worse: each one's miss falls by at least 3x.
 #[test]
-#[ignore]
 fn closed_loop_reduces_the_terminal_miss_tenfold() {
     let nom = nominal();
     let cfg = study(&format!("mode = [\"open_loop\", \"closed_loop\"]\n{SMALL}"));
-    let recs = run_study(nom, &cfg.study, 0..8, 2).unwrap();
+    let recs = run_study(nom, &cfg.study, 0..16, 2).unwrap();
     let (mut so, mut sc) = (0.0, 0.0);
     let mut worst_ratio = f64::INFINITY;
     for pair in recs.chunks(2) {
@@ -424,6 +423,7 @@ fn closed_loop_reduces_the_terminal_miss_tenfold() {
     let rms_ratio = (so / sc).sqrt();
     println!("RMS miss ratio open/closed {rms_ratio:.1}, worst per-sample ratio {worst_ratio:.1}");
     assert!(rms_ratio >= 10.0, "RMS ratio {rms_ratio}");
+    assert!(worst_ratio >= 3.0, "worst per-sample ratio {worst_ratio}");
 }
 
 /// Exploration aid (ignored): `STUDY_BODY` (extra `[study]` TOML, `\n` escaped) and

@@ -24,30 +24,53 @@
 //! ```
 //!
 //! # What is applied (re-planning at every integration step)
-//! At every guidance instant `t_k` (the nominal's RK4 step boundaries, <= `max_step_s`) the
-//! predicted miss is re-evaluated and the plan's multiplier `nu_k = I_psipsi(t_k)^-1
-//! dpsi(t_k)` recomputed; between instants the planned correction
-//! `du(s) = -N W^-1 B(s) nu_k` (`B = f_u^T Lambda diag(1/tol)`, linear in time between the
-//! boundaries) is applied. `N` is the guidance gain ([`ClosedLoopSettings::gain`], default 1:
-//! the least-effort plan itself; > 1 over-corrects like a navigation constant). Psi is scaled
-//! by the leg's constraint tolerances and `W^-1 = diag(control_scales^2)` (the solver's
-//! control scales), so `I_psipsi` is dimensionless.
+//! At every guidance instant `t_k` (the sample's RK4 step boundaries, <= `max_step_s`) the
+//! predicted miss is re-evaluated and the plan's multiplier `nu_k = I_psipsi^-1 dpsi`
+//! recomputed; between instants the planned correction `du(s) = -N W^-1 B nu_k`
+//! (`B = f_u^T Lambda diag(1/tol)`, linear in time between the nominal's boundaries) is
+//! applied. `N` is the guidance gain ([`ClosedLoopSettings::gain`], default 1: the least-effort
+//! plan itself). Psi is scaled by the leg's constraint tolerances and
+//! `W^-1 = diag(control_scales^2)` (the solver's control scales), so `I_psipsi` is
+//! dimensionless.
 //!
-//! The predicted miss uses what a guidance computer senses: the state deviation from the
-//! nominal at the same time, the model error of the rates `d = f_true(x, u) - f_model(x, u)`
-//! (accelerometers against the on-board model; it carries the CL/CD/CT/Isp/density errors)
-//! and the density ratio error `dk` (air data). Held from `t_k` to the cutoff, they change the
-//! scaled constraints by
+//! # Scheduled on the cutoff variable, not on the clock
+//! The leg ends on a speed (`Omega`, Eq V.94), and its Q-hold loop forgets early deviations:
+//! `Lambda` is small except in the last ~10-30 s, so the miss is decided by the gains of the
+//! last few seconds before the sample's OWN cutoff. A 2 % drag error moves that cutoff by
+//! ~5 s, a large part of the window. So the guidance quantities are taken at the nominal's
+//! *phase* with the sample's `Omega` (speed) ([`Gains::phase`]: `Omega` of the nominal as a
+//! cubic Hermite in time, solved by Newton), the deviation is taken from the nominal state at
+//! that phase (the step's cubic Hermite dense output, [`Gains::nominal_state`]), and the
+//! nominal control is flown at the matched nominal time `t + (t_n - t_k)`. This is the same
+//! first-order law (the cutoff-corrected `Lambda` gives `Lambda^T f = 0` for a shift along
+//! the nominal when its control is shifted with it), re-indexed so that its last updates act
+//! on the right part of the gain history. With the clock indexing of the first version the
+//! short-leg RMS miss ratio was 3.6 for a drag error alone; with the phase, 59.
+//!
+//! # What the guidance senses: air data, density altitude, model error
+//! The state the on-board model is compared in is the *density-altitude* state `x~`: the
+//! radius moved to the altitude `h~` where the model's density equals the true one
+//! (`rho(h~) = k rho(h)`, `k = 1 + dk` from air data, 4 Newton steps on the atmosphere). At
+//! `x~` the model's Q, the Q hold's command and the aerodynamic forces ARE the true ones, so a
+//! density error is no model error there. (The first version compared at `x` and predicted the
+//! density's direct effect `Q dk` on the true-Q constraint, ~100 tolerances per 1 %, against
+//! its effect through the loop: a cancellation whose second-order rest made the closed loop
+//! 4x worse than the open loop for a density error alone.) With the ratio varying with
+//! altitude, `h~` moves faster than `h`: `d h~/d h = (k' rho + k rho') / rho'(h~)`, added to the
+//! radius rate error. The model error of the rates `d = f_true(x, u) - f_model(x~, u)`
+//! (accelerometers against the on-board model; it carries the CL/CD/CT/Isp errors), held
+//! from `t_k` to the cutoff, changes the scaled constraints by
 //!
 //! ```text
-//! dpsi(t_k) = L(t_k)^T dx + (Sd(t_k) + psi_d)^T d + psi_k dk,
+//! dpsi(t_k) = L(t_n)^T (x~ - x_nom(t_n)) + (Sd(t_n) + psi_d)^T d,
 //! L = Lambda diag(1/tol),  Sd(t) = int_t^tau L ds,
 //! ```
 //!
-//! `psi_d` the direct dependence of dQ/dt on the rates at the cutoff and `psi_k` that of the
-//! true Q (`k Q`) on the ratio (central difference in `k`). `d` is evaluated at `(t_k, x_k)`
-//! with the commands in force, from the replay's trim warm start (restored after, so the
-//! integration is unchanged).
+//! `t_n` the matched nominal time and `psi_d` the direct dependence of dQ/dt on the rates at
+//! the cutoff. `d` is evaluated at `t_k` with the commands in force, from the replay's trim
+//! warm start (restored after, so the integration is unchanged). The nominal's own terminal
+//! residual (within the solver's tolerance) is not corrected: the law steers back to the
+//! nominal's terminal values, so a zero dispersion flies the nominal exactly.
 //!
 //! Why this law and not the full neighboring extremal (Bryson & Ho ch. 6, with the Riccati
 //! gain from `H_xx`, `H_ux`, `H_uu`): the solver is a first-order (gradient / influence
@@ -60,24 +83,20 @@
 //! manifold toward lower cost; it is not applied).
 //!
 //! # Near the cutoff
-//! `I_psipsi(t) -> 0` as `t -> tau`, so `nu` grows like `1/(tau - t)`. The plan is no longer
-//! updated below time-to-go [`ClosedLoopSettings::freeze_time_to_go_s`] (default 3 s) or
-//! where `I_psipsi` is numerically singular; the last plan is then flown to the cutoff (finite,
-//! since it was computed with a finite `I_psipsi`).
+//! `I_psipsi -> 0` as the matched time-to-go `tau - t_n -> 0`, so `nu` grows like
+//! `1/(tau - t_n)`. The plan is no longer updated below the matched time-to-go
+//! [`ClosedLoopSettings::freeze_time_to_go_s`] (default 3 s) or where `I_psipsi` is
+//! numerically singular; the last plan is then flown to the cutoff.
 //!
-//! # Measured (docs/ROBUSTNESS.md)
-//! On the short leg 2 of the tests with small dispersions the RMS terminal miss falls by only
-//! ~1.4x against open loop (3.6x with a CD error alone; 45-60x on samples whose open-loop
-//! miss is already within tolerance), NOT the issue's 10x; on the shipped 1970 s leg 2
-//! (`data/cases/leg2-study.toml`) it is worse than open loop (RMS ratio 0.66 with a 30 s
-//! freeze; 9 of 200 samples diverge with a 3 s freeze). The leg's Q-hold loop forgets early
-//! corrections (`Lambda` is small except in the last ~10-30 s), so the miss is decided in the
-//! last few guidance steps, where the sampled plan and the constant-disturbance prediction are
-//! least accurate.
+//! # Measured (docs/ROBUSTNESS.md "Closed loop and re-optimization")
+//! Short leg 2 of the tests (6000 ft/s), 16 samples with every small dispersion on at once: RMS
+//! terminal miss open/closed 78.8, worst sample 13.2 (the issue's 10x, asserted). Shipped leg 2
+//! (1970 s): 22 on the small dispersions (200 samples), 4.6 on the shipped study's large ones
+//! (CL 3 %, CD 5 %, CT 3 %, ...: the first-order law's limit), no sample failing.
 //!
 //! # Discretisation and limits
-//! The sample's steps are the nominal's until its own cutoff (beyond the nominal's cutoff the
-//! last plan is held); the guidance quantities live on the nominal's step boundaries, computed
+//! The sample's steps are the nominal's until its own cutoff; the guidance quantities live on
+//! the nominal's step boundaries (interpolated to the matched phase), computed
 //! once ([`Gains::compute`]); a sample allocates nothing per step. The leg's own inner loops
 //! (command lag, Q hold sensing the sample's true Q) are unchanged: the correction is added to
 //! the solver's controls `(u_a,c, u_alpha)`, then limited: `u_a,c` to `[0, sqrt(Phi_max)]` and
@@ -91,8 +110,6 @@
 use hsv_tpbvp::integrate::{Rk4Work, illinois, rk4_step};
 use hsv_tpbvp::{ControlHistory, Method, Problem, Sweep};
 use serde::Deserialize;
-
-use hsv_dynamics::dispersion::Perturbation;
 
 use super::dispersion::Sample;
 use super::replay::{self, MAX_STEPS, Outcome, Replay, Track};
@@ -141,6 +158,13 @@ pub struct Gains {
     pub times: Vec<f64>,
     /// Nominal states at the boundaries (`boundaries x 9`).
     pub x_nom: Vec<f64>,
+    /// Nominal state rates at the boundaries (`boundaries x 9`; the cubic Hermite dense
+    /// output between boundaries).
+    pub f_nom: Vec<f64>,
+    /// The cutoff function `Omega` (Eq V.94, increasing to 0 at the cutoff) at the boundaries.
+    pub omega: Vec<f64>,
+    /// `dOmega/dt` along the nominal at the boundaries.
+    pub omega_dot: Vec<f64>,
     /// Scaled influence functions `L = Lambda diag(1/tol)` (`boundaries x (9 x 2)`).
     pub l: Vec<f64>,
     /// Disturbance influence `Sd(t) = int_t^tau L ds` (`boundaries x (9 x 2)`).
@@ -149,17 +173,13 @@ pub struct Gains {
     pub b: Vec<f64>,
     /// `I_psipsi(t)` (`boundaries x (2 x 2)`, scaled constraints).
     pub i_psipsi: Vec<f64>,
-    /// `I_psipsi(t)^-1` (`boundaries x (2 x 2)`; zero where singular).
-    pub i_inv: Vec<f64>,
-    /// Direct sensitivity of the scaled true-Q constraints at the cutoff to the density ratio.
-    pub psi_k: [f64; Q],
     /// Direct sensitivity of the scaled constraints at the cutoff to a model error of the
     /// rates (`9 x 2`: dQ/dt contains the rates).
     pub psi_d: [f64; N * Q],
     /// `N W^-1` per control.
     pub n_winv: [f64; M],
-    /// First boundary at which the plan is no longer updated.
-    pub freeze_boundary: usize,
+    /// Matched time-to-go below which the plan is no longer updated \[s\].
+    pub freeze_time_to_go_s: f64,
     /// Lower limits of `(u_a,c, u_alpha)`.
     pub u_lo: [f64; M],
     /// Upper limits of `(u_a,c, u_alpha)`.
@@ -231,22 +251,6 @@ impl Gains {
         // the cutoff, psi_k(tau) (central differences in k at k = 1), and the disturbance
         // influence Sd(t_b) = int_{t_b}^tau L ds (n x q): a model error d = f_true - f_model
         // held from t_b on changes the scaled constraints by Sd^T d
-        let eps = 1e-4;
-        let mut sp = Sample::zero(0);
-        sp.density = Perturbation::constant(eps);
-        let mut sm = Sample::zero(0);
-        sm.density = Perturbation::constant(-eps);
-        let (rp, rm) = (Replay::new(p, &sp), Replay::new(p, &sm));
-        let mut psi_k = [0.0; Q];
-        {
-            let xf = sweep.state(nb - 1);
-            let (mut pp, mut pm) = ([0.0; Q], [0.0; Q]);
-            rp.constraints(sweep.tau, xf, &mut pp);
-            rm.constraints(sweep.tau, xf, &mut pm);
-            for c in 0..Q {
-                psi_k[c] = (pp[c] - pm[c]) / (2.0 * eps) / tol[c];
-            }
-        }
         // direct dependence of the terminal constraints on a model error at the cutoff:
         // dQ/dt = rho'(h) r' V^2 / 2 + rho v . v' contains the rates themselves
         let mut psi_d = [0.0; N * Q];
@@ -289,33 +293,19 @@ impl Gains {
             }
         }
         let tau = sweep.tau;
-        // the freeze boundary: first with time-to-go below the setting or a singular I
-        let singular = |b: usize| {
-            let i = &ipp[b * 4..b * 4 + 4];
-            let det = i[0] * i[3] - i[1] * i[2];
-            let tr = i[0] + i[3];
-            !(det.is_finite() && tr > 0.0 && det > 1e-12 * tr * tr)
-        };
-        let mut freeze = nb - 1;
+        // nominal rates and cutoff function at the boundaries (the phase match)
+        let mut f_nom = vec![0.0; nb * N];
+        let mut omega = vec![0.0; nb];
+        let mut omega_dot = vec![0.0; nb];
         for b in 0..nb {
-            if tau - sweep.time(b) < s.freeze_time_to_go_s || singular(b) {
-                freeze = b;
-                break;
-            }
-        }
-        let mut i_inv = vec![0.0; nb * 4];
-        for b in 0..freeze {
-            if singular(b) {
-                continue;
-            }
-            let i = &ipp[b * 4..b * 4 + 4];
-            let det = i[0] * i[3] - i[1] * i[2];
-            i_inv[b * 4..b * 4 + 4].copy_from_slice(&[
-                i[3] / det,
-                -i[1] / det,
-                -i[2] / det,
-                i[0] / det,
-            ]);
+            let t = sweep.time(b);
+            let x = sweep.state(b);
+            ctrl.eval(t, &mut u);
+            p.dynamics(t, x, &u, 0, &mut f_nom[b * N..(b + 1) * N]);
+            omega[b] = p.cutoff(t, x);
+            let mut om_x = [0.0; N];
+            let om_t = p.cutoff_gradient(t, x, &mut om_x);
+            omega_dot[b] = om_t + (0..N).map(|i| om_x[i] * f_nom[b * N + i]).sum::<f64>();
         }
         // control limits (widened to the nominal's values)
         let lim = hsv_dynamics::vehicle_model::VehicleModel::limits(&p.model.vehicle);
@@ -337,15 +327,16 @@ impl Gains {
         Ok(Gains {
             times,
             x_nom,
+            f_nom,
+            omega,
+            omega_dot,
             l: lmat,
             sd,
             b: bmat,
             i_psipsi: ipp,
-            i_inv,
-            psi_k,
             psi_d,
             n_winv: [s.gain * winv[0], s.gain * winv[1]],
-            freeze_boundary: freeze,
+            freeze_time_to_go_s: s.freeze_time_to_go_s,
             u_lo,
             u_hi,
             tau,
@@ -357,27 +348,124 @@ impl Gains {
         self.times.len()
     }
 
-    /// The plan's multiplier `nu = I_psipsi(t_b)^-1 dpsi` for the predicted scaled miss
-    /// `dpsi = L^T dx + Sd^T d + psi_k dk` at boundary `b` (`dx` the state deviation, `d` the
-    /// sensed model error, `dk` the sensed density ratio error); zeros stay exact zeros.
-    pub fn multiplier(&self, b: usize, dx: &[f64], d: &[f64], dk: f64) -> [f64; Q] {
+    /// The nominal phase matched to a sample whose cutoff function is `omega_s`: the interval
+    /// `b` and fraction `th` in `[0, 1]` where the nominal's `Omega` (cubic Hermite in time from
+    /// the boundary values and rates) equals `omega_s`, searched forward from `hint`; clamped to
+    /// the nominal's start and cutoff. A sample exactly on a nominal boundary gets `th = 0`
+    /// exactly.
+    pub fn phase(&self, omega_s: f64, hint: usize) -> (usize, f64) {
+        let nb = self.times.len();
+        if nb < 2 || omega_s <= self.omega[0] {
+            return (0, 0.0);
+        }
+        let mut b = hint.min(nb - 2);
+        while b > 0 && self.omega[b] > omega_s {
+            b -= 1;
+        }
+        while b + 2 < nb && self.omega[b + 1] <= omega_s {
+            b += 1;
+        }
+        if self.omega[b + 1] <= omega_s {
+            return (b, 1.0);
+        }
+        let (o0, o1) = (self.omega[b], self.omega[b + 1]);
+        if omega_s == o0 {
+            return (b, 0.0);
+        }
+        let h = self.times[b + 1] - self.times[b];
+        let (m0, m1) = (h * self.omega_dot[b], h * self.omega_dot[b + 1]);
+        let mut th = ((omega_s - o0) / (o1 - o0)).clamp(0.0, 1.0);
+        for _ in 0..4 {
+            let (t2, t3) = (th * th, th * th * th);
+            let g = (2.0 * t3 - 3.0 * t2 + 1.0) * o0
+                + (t3 - 2.0 * t2 + th) * m0
+                + (-2.0 * t3 + 3.0 * t2) * o1
+                + (t3 - t2) * m1
+                - omega_s;
+            let dg = (6.0 * t2 - 6.0 * th) * (o0 - o1)
+                + (3.0 * t2 - 4.0 * th + 1.0) * m0
+                + (3.0 * t2 - 2.0 * th) * m1;
+            if dg.is_nan() || dg <= 0.0 {
+                break;
+            }
+            th = (th - g / dg).clamp(0.0, 1.0);
+        }
+        (b, th)
+    }
+
+    /// The nominal time at phase `(b, th)` \[s\].
+    pub fn phase_time(&self, b: usize, th: f64) -> f64 {
+        let nb = self.times.len();
+        if b + 1 >= nb {
+            return self.times[nb - 1];
+        }
+        self.times[b] + th * (self.times[b + 1] - self.times[b])
+    }
+
+    /// The nominal state at phase `(b, th)` (cubic Hermite dense output of the step).
+    pub fn nominal_state(&self, b: usize, th: f64, out: &mut [f64]) {
+        let nb = self.times.len();
+        if b + 1 >= nb || th == 0.0 {
+            let b = b.min(nb - 1);
+            out.copy_from_slice(&self.x_nom[b * N..(b + 1) * N]);
+            return;
+        }
+        let h = self.times[b + 1] - self.times[b];
+        let (t2, t3) = (th * th, th * th * th);
+        let (h00, h10, h01, h11) = (
+            2.0 * t3 - 3.0 * t2 + 1.0,
+            (t3 - 2.0 * t2 + th) * h,
+            -2.0 * t3 + 3.0 * t2,
+            (t3 - t2) * h,
+        );
+        for i in 0..N {
+            out[i] = h00 * self.x_nom[b * N + i]
+                + h10 * self.f_nom[b * N + i]
+                + h01 * self.x_nom[(b + 1) * N + i]
+                + h11 * self.f_nom[(b + 1) * N + i];
+        }
+    }
+
+    /// The plan's multiplier `nu = I_psipsi^-1 dpsi` at phase `(b, th)` for the predicted scaled
+    /// miss `dpsi = L^T dx + (Sd + psi_d)^T d + psi_k dk` (`dx` the state deviation from the
+    /// matched nominal state, `d` the sensed model error, `dk` the sensed density ratio error;
+    /// `L`, `Sd` and `I_psipsi` interpolated linearly in the step); `None` where `I_psipsi` is
+    /// numerically singular. Zeros stay exact zeros.
+    pub fn multiplier(&self, b: usize, th: f64, dx: &[f64], d: &[f64]) -> Option<[f64; Q]> {
+        let nb = self.times.len();
+        let (b0, b1) = if b + 1 < nb {
+            (b, b + 1)
+        } else {
+            (nb - 1, nb - 1)
+        };
+        let lerp = |v: &[f64], stride: usize, e: usize| {
+            let a = v[b0 * stride + e];
+            if th == 0.0 {
+                a
+            } else {
+                (1.0 - th) * a + th * v[b1 * stride + e]
+            }
+        };
         let mut dpsi = [0.0; Q];
         for (c, dp) in dpsi.iter_mut().enumerate() {
             let mut acc = 0.0;
             for i in 0..N {
                 if dx[i] != 0.0 {
-                    acc += self.l[(b * N + i) * Q + c] * dx[i];
+                    acc += lerp(&self.l, N * Q, i * Q + c) * dx[i];
                 }
                 if d[i] != 0.0 {
-                    acc += (self.sd[(b * N + i) * Q + c] + self.psi_d[i * Q + c]) * d[i];
+                    acc += (lerp(&self.sd, N * Q, i * Q + c) + self.psi_d[i * Q + c]) * d[i];
                 }
-            }
-            if dk != 0.0 {
-                acc += self.psi_k[c] * dk;
             }
             *dp = acc;
         }
-        let inv = &self.i_inv[b * 4..b * 4 + 4];
+        let i: [f64; 4] = std::array::from_fn(|e| lerp(&self.i_psipsi, 4, e));
+        let det = i[0] * i[3] - i[1] * i[2];
+        let tr = i[0] + i[3];
+        if !(det.is_finite() && tr > 0.0 && det > 1e-12 * tr * tr) {
+            return None;
+        }
+        let inv = [i[3] / det, -i[1] / det, -i[2] / det, i[0] / det];
         let mut nu = [0.0; Q];
         for (c, n) in nu.iter_mut().enumerate() {
             let mut acc = 0.0;
@@ -388,16 +476,24 @@ impl Gains {
             }
             *n = acc;
         }
-        nu
+        Some(nu)
     }
 
-    /// The planned correction `du(t) = -N W^-1 B(t) nu` in the step from boundary `b`
-    /// (`B` linear in time between boundaries; held beyond the last).
+    /// The planned correction `du = -N W^-1 B(tn) nu` at nominal time `tn` (`B` linear in time
+    /// between boundaries, held beyond the last); `hint` is updated to the interval of `tn`.
     #[inline]
-    pub fn correction(&self, b: usize, t: f64, nu: &[f64; Q], du: &mut [f64; M]) {
+    pub fn correction(&self, tn: f64, hint: &mut usize, nu: &[f64; Q], du: &mut [f64; M]) {
         let nb = self.times.len();
-        let (b0, b1, th) = if b + 1 < nb {
-            let th = ((t - self.times[b]) / (self.times[b + 1] - self.times[b])).clamp(0.0, 1.0);
+        let mut b = (*hint).min(nb.saturating_sub(2));
+        while b > 0 && self.times[b] > tn {
+            b -= 1;
+        }
+        while b + 2 < nb && self.times[b + 1] <= tn {
+            b += 1;
+        }
+        *hint = b;
+        let (b0, b1, th) = if b + 1 < nb && tn < self.times[nb - 1] {
+            let th = ((tn - self.times[b]) / (self.times[b + 1] - self.times[b])).clamp(0.0, 1.0);
             (b, b + 1, th)
         } else {
             (nb - 1, nb - 1, 0.0)
@@ -412,6 +508,59 @@ impl Gains {
             du[j] = -self.n_winv[j] * acc;
         }
     }
+}
+
+/// Move the sample state `x` (radius, longitude, latitude, Earth-relative north-east-down
+/// velocity, ...) to the position of the matched nominal state `xn`: the velocity vector is
+/// turned with the position by the rotation that takes the sample's radial direction into the
+/// nominal's (about their common normal), then resolved in the nominal's local frame; radius,
+/// mass and the other states are kept. The deviation is then free of the along-track and
+/// cross-track position differences, which do not enter the terminal constraints (Q and dQ/dt)
+/// but whose north-east-down components are far from linear: phase-matched samples of the
+/// 1970 s leg 2 are up to ~80 s apart in time, ~1,000 nmi of a path that passes near the
+/// pole, where the north and east components of the same flight differ by thousands of ft/s.
+/// Same longitude and latitude: `x` is unchanged, bit for bit.
+fn transplant(x: &mut [f64; N], xn: &[f64; N]) {
+    if x[1] == xn[1] && x[2] == xn[2] {
+        return;
+    }
+    let frame = |lon: f64, lat: f64| {
+        let (sn, cn) = lon.sin_cos();
+        let (sm, cm) = lat.sin_cos();
+        let p = [cm * cn, cm * sn, sm];
+        let n = [-sm * cn, -sm * sn, cm];
+        let e = [-sn, cn, 0.0];
+        (p, n, e)
+    };
+    let (ps, ns, es) = frame(x[1], x[2]);
+    let (pn, nn, en) = frame(xn[1], xn[2]);
+    let v: [f64; 3] = std::array::from_fn(|i| x[3] * ns[i] + x[4] * es[i] - x[5] * ps[i]);
+    let k = [
+        ps[1] * pn[2] - ps[2] * pn[1],
+        ps[2] * pn[0] - ps[0] * pn[2],
+        ps[0] * pn[1] - ps[1] * pn[0],
+    ];
+    let sin_t = (k[0] * k[0] + k[1] * k[1] + k[2] * k[2]).sqrt();
+    let cos_t = ps[0] * pn[0] + ps[1] * pn[1] + ps[2] * pn[2];
+    let vr = if sin_t > 0.0 {
+        let k = [k[0] / sin_t, k[1] / sin_t, k[2] / sin_t];
+        let kv = k[0] * v[0] + k[1] * v[1] + k[2] * v[2];
+        let kxv = [
+            k[1] * v[2] - k[2] * v[1],
+            k[2] * v[0] - k[0] * v[2],
+            k[0] * v[1] - k[1] * v[0],
+        ];
+        // Rodrigues: v cos + (k x v) sin + k (k . v)(1 - cos)
+        std::array::from_fn(|i| v[i] * cos_t + kxv[i] * sin_t + k[i] * kv * (1.0 - cos_t))
+    } else {
+        v
+    };
+    let dot = |a: &[f64; 3], b: &[f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    x[1] = xn[1];
+    x[2] = xn[2];
+    x[3] = dot(&vr, &nn);
+    x[4] = dot(&vr, &en);
+    x[5] = -dot(&vr, &pn);
 }
 
 /// Per-worker buffers of the closed-loop integration (reused from sample to sample).
@@ -474,7 +623,9 @@ struct Rhs<'r, 'a> {
     r: &'r Replay<'a>,
     g: &'r Gains,
     seg: usize,
-    b: usize,
+    /// Nominal time minus sample time at the last guidance update \[s\].
+    shift: f64,
+    hint: usize,
     nu: [f64; Q],
     u: [f64; M],
 }
@@ -482,10 +633,16 @@ struct Rhs<'r, 'a> {
 impl Rhs<'_, '_> {
     #[inline]
     fn eval(&mut self, ctrl: &ControlHistory, t: f64, y: &[f64], out: &mut [f64]) {
-        ctrl.eval_in_segment(self.seg, t, &mut self.u);
+        if self.shift == 0.0 {
+            ctrl.eval_in_segment(self.seg, t, &mut self.u);
+        } else {
+            // the nominal's control at the matched nominal time
+            ctrl.eval(t + self.shift, &mut self.u);
+        }
         if self.nu != [0.0; Q] {
             let mut du = [0.0; M];
-            self.g.correction(self.b, t, &self.nu, &mut du);
+            self.g
+                .correction(t + self.shift, &mut self.hint, &self.nu, &mut du);
             for j in 0..M {
                 let lo = self.g.u_lo[j].min(self.u[j]);
                 let hi = self.g.u_hi[j].max(self.u[j]);
@@ -529,7 +686,8 @@ pub fn fly_closed_loop(
         r: &r,
         g: gains,
         seg: 0,
-        b: 0,
+        shift: 0.0,
+        hint: 0,
         nu: [0.0; Q],
         u: [0.0; M],
     };
@@ -541,6 +699,8 @@ pub fn fly_closed_loop(
     let mut steps = 0usize;
     let mut finished = false;
     let mut tau = f64::NAN;
+    let mut frozen = false;
+    let mut phase_hint = 0usize;
     loop {
         if seg + 2 > ctrl.n_nodes() {
             ctrl.resize_nodes(seg + 2);
@@ -565,12 +725,38 @@ pub fn fly_closed_loop(
             if h <= 0.0 {
                 continue;
             }
-            // guidance update at boundary `steps` (until the freeze; then the plan is held)
+            // guidance update (until the freeze; then the plan is held)
             let mut changed = false;
-            if steps < gains.freeze_boundary {
-                // sensed density ratio error and model error at (t_k, x_k, u_prev), both
-                // evaluations from the replay's trim warm start, which is then restored
-                let dk = r.density.eval(w.y[0] - r_ref).0;
+            if !frozen {
+                // air data: the sensed density ratio k = 1 + dk and its altitude slope give
+                // the density altitude h~ (model density at h~ = true density at h), the
+                // state the on-board model sees: at x~ (radius shifted to h~) the model's Q,
+                // the Q hold's command and the aerodynamic forces are the true ones, so a
+                // density error is no model error there (no first-order terms to cancel)
+                let (dk, dk_dh) = r.density.eval(w.y[0] - r_ref);
+                let mut xt = [0.0; N];
+                xt.copy_from_slice(&w.y);
+                let mut dh_rate = 0.0;
+                if dk != 0.0 || dk_dh != 0.0 {
+                    let atm = &p.model.options.atmosphere;
+                    let h = w.y[0] - r_ref;
+                    let a0 = atm.eval(h);
+                    let target = (1.0 + dk) * a0.density_slug_ft3;
+                    let mut ht = h;
+                    for _ in 0..4 {
+                        let a = atm.eval(ht);
+                        ht -= (a.density_slug_ft3 - target) / a.drho_dh;
+                    }
+                    xt[0] = w.y[0] + (ht - h);
+                    // d h~ / d h: the density altitude's own rate beyond h' (the field's slope)
+                    let at = atm.eval(ht);
+                    let dht_dh =
+                        (dk_dh * a0.density_slug_ft3 + (1.0 + dk) * a0.drho_dh) / at.drho_dh;
+                    dh_rate = dht_dh - 1.0;
+                }
+                // sensed model error at (t_k, x_k, u_prev): the true rates at x minus the
+                // model's at x~, both evaluations from the replay's trim warm start, which
+                // is then restored
                 let mut dist = [0.0; N];
                 let ctrl_r: &ControlHistory = ctrl;
                 let d0 = r.with_ctx(|c| c.delta_e_prev_rad);
@@ -580,21 +766,37 @@ pub fn fly_closed_loop(
                 r.with_ctx(|c| c.delta_e_prev_rad = d0);
                 p.with_ctx(|c| c.delta_e_prev_rad = d0);
                 let mut fm = [0.0; N];
-                p.dynamics(a, &w.y, &uc, 0, &mut fm);
+                p.dynamics(a, &xt, &uc, 0, &mut fm);
                 for i in 0..N {
                     dist[i] = ft[i] - fm[i];
                 }
-                let xn = &gains.x_nom[steps * N..(steps + 1) * N];
-                let mut dx = [0.0; N];
-                for i in 0..N {
-                    dx[i] = w.y[i] - xn[i];
+                if dh_rate != 0.0 {
+                    dist[0] += ft[0] * dh_rate;
                 }
-                let nu = gains.multiplier(steps, &dx, &dist, dk);
-                changed = nu != rhs.nu;
-                rhs.nu = nu;
-                rhs.b = steps;
-            } else if steps < gains.n_boundaries() {
-                rhs.b = steps;
+                // the nominal phase with the sample's cutoff function (speed): gains by
+                // time-to-go, not by clock time
+                let (pb, th) = gains.phase(r.cutoff(a, &w.y), phase_hint);
+                phase_hint = pb;
+                let tn = gains.phase_time(pb, th);
+                if gains.tau - tn < gains.freeze_time_to_go_s {
+                    frozen = true;
+                } else {
+                    let mut xn = [0.0; N];
+                    gains.nominal_state(pb, th, &mut xn);
+                    transplant(&mut xt, &xn);
+                    let mut dx = [0.0; N];
+                    for i in 0..N {
+                        dx[i] = xt[i] - xn[i];
+                    }
+                    match gains.multiplier(pb, th, &dx, &dist) {
+                        Some(nu) => {
+                            changed = nu != rhs.nu;
+                            rhs.nu = nu;
+                            rhs.shift = if nu == [0.0; Q] { 0.0 } else { tn - a };
+                        }
+                        None => frozen = true,
+                    }
+                }
             }
             if !have_k1 || changed {
                 rhs.eval(ctrl, a, &w.y, &mut w.k1);
@@ -656,4 +858,63 @@ pub fn fly_closed_loop(
     let xf = w.ys[(nb - 1) * N..nb * N].to_vec();
     let qdot_end = r.qdot_true(&xf);
     Ok(replay::outcome(p, &*w, r.x0[6], |x| r.q_true(x), qdot_end))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{N, transplant};
+
+    fn speed_gamma_heading(x: &[f64; N]) -> [f64; 3] {
+        let v = (x[3] * x[3] + x[4] * x[4] + x[5] * x[5]).sqrt();
+        [v, (-x[5] / v).asin(), x[4].atan2(x[3])]
+    }
+
+    /// Same position: unchanged bit for bit. Moved along the meridian: the speed and the
+    /// flight-path angle are kept, and a due-north flight stays due north (a great circle
+    /// through the pole turns it due south beyond it, as the north-east-down frame does).
+    #[test]
+    fn transplant_keeps_the_local_flight_state() {
+        let x = [2.1e7, 1.0, 0.5, 9000.0, -800.0, -150.0, 6000.0, 0.05, 0.8];
+        let mut y = x;
+        transplant(&mut y, &x);
+        assert_eq!(y.map(f64::to_bits), x.map(f64::to_bits));
+        // along the meridian of a northward flight: still northward, same speed and gamma
+        let mut north = x;
+        north[4] = 0.0;
+        let mut xn = north;
+        xn[2] = 0.9;
+        let mut y = north;
+        transplant(&mut y, &xn);
+        let (a, b) = (speed_gamma_heading(&north), speed_gamma_heading(&y));
+        for i in 0..3 {
+            assert!(
+                (a[i] - b[i]).abs() < 1e-12 * (1.0 + a[i].abs()),
+                "{a:?} {b:?}"
+            );
+        }
+        assert_eq!((y[1], y[2], y[0], y[6]), (xn[1], xn[2], x[0], x[6]));
+        // beyond the pole on the same great circle the heading flips to south
+        let mut xp = north;
+        xp[1] = 1.0 + std::f64::consts::PI;
+        xp[2] = 1.4;
+        let mut y = north;
+        transplant(&mut y, &xp);
+        let c = speed_gamma_heading(&y);
+        assert!(
+            (c[0] - a[0]).abs() < 1e-9 && (c[1] - a[1]).abs() < 1e-12,
+            "{c:?}"
+        );
+        assert!((c[2].abs() - std::f64::consts::PI).abs() < 1e-9, "{c:?}");
+        // any rotation keeps the speed and the flight-path angle
+        let mut xq = x;
+        xq[1] = 1.3;
+        xq[2] = 0.2;
+        let mut y = x;
+        transplant(&mut y, &xq);
+        let (a, c) = (speed_gamma_heading(&x), speed_gamma_heading(&y));
+        assert!(
+            (c[0] - a[0]).abs() < 1e-9 && (c[1] - a[1]).abs() < 1e-12,
+            "{a:?} {c:?}"
+        );
+    }
 }
