@@ -336,6 +336,97 @@ flight_path_sigma_deg = 0.05
 mass_sigma_lb = 200.0
 ";
 
+/// `hsv study` with both loops: figures per mode, and the worst samples' MCAPs of both loops,
+/// each the flight of its CSV row (terminal values, duration, propellant) with the leg's
+/// derived channels (so `hsv report` reads it); worst-sample files of an earlier study in the
+/// output directory are removed.
+#[test]
+fn cli_writes_figures_and_worst_histories_of_both_loops() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("leg2-short.toml"), short_leg2_text()).unwrap();
+    let cfg = dir.path().join("study.toml");
+    std::fs::write(
+        &cfg,
+        format!(
+            "[study]\nleg_config = \"leg2-short.toml\"\nseed = 3\nsamples = 6\nworst_cases = 2\nmode = [\"open_loop\", \"closed_loop\"]\n{SMALL}"
+        ),
+    )
+    .unwrap();
+    let out = dir.path().join("out");
+    std::fs::create_dir_all(&out).unwrap();
+    let stale = out.join("worst-1-sample-999.mcap");
+    std::fs::write(&stale, b"old").unwrap();
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_hsv"))
+        .args(["study", cfg.to_str().unwrap(), "-o", out.to_str().unwrap()])
+        .args(["--json", "--threads", "2"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        !stale.exists(),
+        "an earlier study's worst-sample file is left"
+    );
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let plots: Vec<String> = v["plots"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p.as_str().unwrap().to_string())
+        .collect();
+    for name in ["hist_miss_tol.png", "hist_miss_tol_closed_loop.png"] {
+        assert!(
+            plots.contains(&out.join(name).display().to_string()),
+            "{name}"
+        );
+    }
+    let csv = std::fs::read_to_string(out.join("study-samples.csv")).unwrap();
+    let mut lines = csv.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |n: &str| head.iter().position(|h| *h == n).unwrap();
+    let rows: Vec<Vec<String>> = lines
+        .map(|l| l.split(',').map(String::from).collect())
+        .collect();
+    let mcaps: Vec<&str> = v["worst_mcaps"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m.as_str().unwrap())
+        .collect();
+    assert_eq!(mcaps.len(), 4);
+    for (k, m) in mcaps.iter().enumerate() {
+        let mode = if k < 2 { "open_loop" } else { "closed_loop" };
+        let h = hsv_cli::histories::read_mcap(std::path::Path::new(m)).unwrap();
+        let idx = h.summary.extra["sample_index"].as_u64().unwrap();
+        let row = rows
+            .iter()
+            .find(|r| r[0] == idx.to_string() && r[1] == mode)
+            .unwrap();
+        let cell = |n: &str| row[col(n)].parse::<f64>().unwrap();
+        assert_eq!(h.summary.terminal[0].value, cell("q_miss_psf"), "{m}");
+        assert_eq!(h.summary.terminal[1].value, cell("qdot_miss_psf_s"), "{m}");
+        assert_eq!(*h.time_s.last().unwrap(), cell("final_time_s"), "{m}");
+        let last = |c: &str| *h.channel(c).unwrap().last().unwrap();
+        assert_eq!(last("propellant_lb"), cell("propellant_lb"), "{m}");
+        assert_eq!(last("q_true_psf") - 1000.0, cell("q_miss_psf"), "{m}");
+        for c in ["mach", "q_psf", "elevon_deg", "alpha_command_deg"] {
+            assert!(h.channel(c).is_some(), "{m}: no {c}");
+        }
+        assert!(
+            m.contains(if k < 2 {
+                "/worst-"
+            } else {
+                "/worst-closed_loop-"
+            }),
+            "{m}"
+        );
+        let r = std::process::Command::new(env!("CARGO_BIN_EXE_hsv"))
+            .args(["report", m])
+            .output()
+            .unwrap();
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    }
+}
+
 /// The closed loop with a zero dispersion is the nominal, bit for bit (every feedback
 /// correction exactly zero; the same steps and evaluations as the open-loop forward sweep).
 #[test]

@@ -1,17 +1,19 @@
 //! `hsv study CFG [-o DIR] [--json] [--threads N] [--samples N]`: a robustness study on a solved
 //! nominal leg ([`crate::study`]).
 //!
-//! Solves the study's nominal leg (`[study] leg_config`), flies `samples` dispersed samples open
-//! loop in parallel, and writes into DIR (default `study-out`, created if missing), atomically:
+//! Solves the study's nominal leg (`[study] leg_config`), flies `samples` dispersed samples in
+//! every `[study] mode` (open loop, closed loop, re-optimization) in parallel, and writes into
+//! DIR (default `study-out`, created if missing), atomically:
 //! * `study-samples.csv`: one row per sample (index, status, outcome and dispersion columns,
 //!   [`crate::study::output::to_csv`]);
 //! * `study-summary.json`: the aggregate object: `nominal_file`, `nominal_converged`,
 //!   `nominal` (figures of the nominal), `samples`, `failed`, `statistics` (per outcome
 //!   column: mean, sigma, min, p1, p5, p50, p95, p99, max), `worst_cases` (by `miss_tol`),
-//!   plus `samples_csv` (path), `threads`, `nominal_solve_s`, `replay_wall_s` and
-//!   `samples_per_s`, `plots` and `worst_mcaps` (paths);
-//! * histograms and scatter plots as PNG ([`crate::study::plots::write_study_plots`]) and the
-//!   MCAP histories of the `worst_cases` worst samples ([`crate::study::worst`]).
+//!   plus `samples_csv` (path), `threads`, `nominal_solve_s`, `replay_wall_s`, `samples_per_s`
+//!   and `flights_per_s` (samples x modes per second), `plots` and `worst_mcaps` (paths);
+//! * histograms and scatter plots as PNG per mode ([`crate::study::plots::write_study_plots`])
+//!   and the MCAP histories of the `worst_cases` worst samples of the open and the closed loop
+//!   ([`crate::study::worst`]).
 //!
 //! A file with a `[sweep]` table instead runs a parameter sweep ([`crate::study::sweep`]:
 //! `sweep-table.csv`/`.json`, `sweep-summary.json`, `sweep-propellant.png`; `--json` prints the
@@ -28,7 +30,7 @@ use serde_json::{Value, json};
 
 use crate::CliError;
 use crate::output::write_atomic;
-use crate::study::{self, config::StudyConfig, output};
+use crate::study::{self, config::Mode, config::StudyConfig, output};
 
 /// Arguments of `hsv study`.
 #[derive(Args, Debug, Clone)]
@@ -108,6 +110,8 @@ pub fn run_study(args: &StudyArgs) -> Result<Value, CliError> {
             "samples_per_s".into(),
             json!(cfg.study.samples as f64 / wall),
         );
+        // every (sample, mode) flight or re-solve: samples x modes
+        m.insert("flights_per_s".into(), json!(records.len() as f64 / wall));
     }
     let path = args.output.join("study-summary.json");
     let text = serde_json::to_string_pretty(&v).map_err(|e| CliError::Invalid(e.to_string()))?;
@@ -197,32 +201,69 @@ pub fn run_samples_observed(
     Ok(out)
 }
 
-/// The open-loop records of a study's samples (none when `[study] mode` has no `open_loop`).
-fn open_loop_records(records: &[study::ModeRecord]) -> Vec<&study::SampleRecord> {
+/// The records of one mode of a study's samples.
+fn mode_records(records: &[study::ModeRecord], mode: Mode) -> Vec<study::SampleRecord> {
     records
         .iter()
-        .filter(|r| r.mode == study::config::Mode::OpenLoop)
-        .map(|r| &r.record)
+        .filter(|r| r.mode == mode)
+        .map(|r| r.record.clone())
         .collect()
 }
 
-/// The histograms, scatter plots ([`study::plots::write_study_plots`]) and worst-sample MCAP
-/// histories ([`study::worst`], `[study] worst_cases` of them) of the open-loop samples:
-/// `(plot paths, MCAP paths)`.
+/// The histograms and scatter plots ([`study::plots::write_study_plots`]) of every mode run
+/// (file suffix "" for the open loop, `_closed_loop`, `_reoptimize`) and the MCAP histories
+/// ([`study::worst`], `[study] worst_cases` of them) of the worst open-loop and closed-loop
+/// samples (`worst-<rank>-sample-<i>.mcap`, `worst-closed_loop-<rank>-sample-<i>.mcap`; a
+/// re-optimized sample would need its solve again: no MCAP). Worst-sample histories of an
+/// earlier study in `dir` are removed first. Returns `(plot paths, MCAP paths)`.
 fn study_figures(
     dir: &std::path::Path,
     cfg: &StudyConfig,
     nominal: &study::Nominal,
     records: &[study::ModeRecord],
 ) -> Result<(Vec<String>, Vec<String>), CliError> {
-    let ol: Vec<study::SampleRecord> = open_loop_records(records).into_iter().cloned().collect();
-    if ol.is_empty() {
-        return Ok((Vec::new(), Vec::new()));
+    study::worst::remove_old_worst(dir)?;
+    let (mut plots, mut mcaps) = (Vec::new(), Vec::new());
+    for (mode, suffix) in [
+        (Mode::OpenLoop, ""),
+        (Mode::ClosedLoop, "_closed_loop"),
+        (Mode::Reoptimize, "_reoptimize"),
+    ] {
+        let recs = mode_records(records, mode);
+        if recs.is_empty() {
+            continue;
+        }
+        let worst = study::worst::worst_of(&recs, cfg.study.worst_cases);
+        let idx: Vec<u64> = worst.iter().map(|r| r.index).collect();
+        plots.extend(study::plots::write_study_plots(
+            dir,
+            &recs,
+            &nominal.outcome,
+            &idx,
+            mode.name(),
+            suffix,
+        )?);
+        let gains = match mode {
+            Mode::OpenLoop => None,
+            Mode::ClosedLoop => Some(
+                study::closed_loop::Gains::compute(
+                    &nominal.template.build(),
+                    &nominal.controls,
+                    nominal.method,
+                    &cfg.study.closed_loop,
+                )
+                .map_err(CliError::Invalid)?,
+            ),
+            Mode::Reoptimize => continue,
+        };
+        mcaps.extend(study::worst::write_worst(
+            dir,
+            nominal,
+            &cfg.study,
+            &worst,
+            gains.as_ref(),
+        )?);
     }
-    let worst = study::worst::worst_of(&ol, cfg.study.worst_cases);
-    let idx: Vec<u64> = worst.iter().map(|r| r.index).collect();
-    let plots = study::plots::write_study_plots(dir, &ol, &nominal.outcome, &idx)?;
-    let mcaps = study::worst::write_worst(dir, nominal, &cfg.study, &worst)?;
     let s = |v: Vec<PathBuf>| v.iter().map(|p| p.display().to_string()).collect();
     Ok((s(plots), s(mcaps)))
 }

@@ -2,12 +2,50 @@
 //! control names (units in the names) and the derived quantities of the
 //! seed's figures V-6..V-21 (from `hsv_dynamics::derived::derived7`).
 
-use hsv_dynamics::derived::{derived7, mass_flow_lbm_s};
+use hsv_dynamics::derived::{Derived7, derived7, mass_flow_lbm_s};
 use hsv_dynamics::model7::{Control7, State7};
 use hsv_dynamics::units::{G0_FT_S2, rad_to_deg};
 
 use super::problem::LegProblem;
 use crate::histories::ChannelSource;
+
+/// The [`DERIVED`] channel values of leg `leg` at the augmented state `x` from the figure
+/// quantities `d` (`derived7` over the leg's own model, or a study sample's dispersed one), the
+/// alpha command \[rad\] and the heat flux.
+pub(crate) fn derived_values(
+    leg: &LegProblem,
+    d: &Derived7,
+    x: &[f64],
+    alpha_command_rad: f64,
+    heat_flux: f64,
+) -> [f64; 23] {
+    let v = (x[3] * x[3] + x[4] * x[4] + x[5] * x[5]).sqrt();
+    [
+        d.altitude_ft,
+        d.mach,
+        d.q_psf,
+        d.qdot_psf_s,
+        rad_to_deg(d.alpha_rad),
+        d.phi_a,
+        rad_to_deg(d.delta_e_rad),
+        rad_to_deg(d.gamma_rad),
+        rad_to_deg(d.gamma_dot_rad_s),
+        d.accel_relative_ft_s2,
+        d.accel_inertial_ft_s2,
+        x[6] * G0_FT_S2,
+        mass_flow_lbm_s(d.mass_flow_slug_s),
+        d.lift_lbf,
+        d.drag_lbf,
+        d.thrust_lbf,
+        d.isp_s,
+        0.0,
+        v,
+        d.inertial_speed_ft_s,
+        leg.propellant_lb(x),
+        rad_to_deg(alpha_command_rad),
+        heat_flux,
+    ]
+}
 
 /// State channel names, in the order of the augmented state `x` of
 /// [`LegProblem`] (the next leg starts from these: `[start] previous_leg_mcap`).
@@ -22,6 +60,19 @@ pub const STATES: [&str; 9] = [
     "alpha_rad",
     "throttle_control",
 ];
+
+/// Index of `propellant_lb` in [`DERIVED`].
+pub(crate) const PROPELLANT_LB: usize = 20;
+const _: () = {
+    let n = DERIVED[PROPELLANT_LB].as_bytes();
+    let w = b"propellant_lb";
+    assert!(n.len() == w.len());
+    let mut i = 0;
+    while i < n.len() {
+        assert!(n[i] == w[i]);
+        i += 1;
+    }
+};
 
 /// Derived channel names, in the order [`ChannelSource::derived`] fills them.
 pub const DERIVED: [&str; 23] = [
@@ -81,32 +132,13 @@ impl ChannelSource for LegProblem {
         let x7 = State7::from_column_slice(&x[..7]);
         let u7 = Control7::new(x[8], 0.0, x[7]);
         let d = self.with_ctx(|ctx| derived7(&self.model, &x7, &u7, ctx));
-        let v = (x[3] * x[3] + x[4] * x[4] + x[5] * x[5]).sqrt();
-        let vals = [
-            d.altitude_ft,
-            d.mach,
-            d.q_psf,
-            d.qdot_psf_s,
-            rad_to_deg(d.alpha_rad),
-            d.phi_a,
-            rad_to_deg(d.delta_e_rad),
-            rad_to_deg(d.gamma_rad),
-            rad_to_deg(d.gamma_dot_rad_s),
-            d.accel_relative_ft_s2,
-            d.accel_inertial_ft_s2,
-            x[6] * G0_FT_S2,
-            mass_flow_lbm_s(d.mass_flow_slug_s),
-            d.lift_lbf,
-            d.drag_lbf,
-            d.thrust_lbf,
-            d.isp_s,
-            0.0,
-            v,
-            d.inertial_speed_ft_s,
-            self.propellant_lb(x),
-            rad_to_deg(self.alpha_command(x, u)),
+        let vals = derived_values(
+            self,
+            &d,
+            x,
+            self.alpha_command(x, u),
             self.heat_flux_and_grad(x).0,
-        ];
+        );
         out.copy_from_slice(&vals);
         Ok(())
     }

@@ -567,6 +567,7 @@ fn transplant(x: &mut [f64; N], xn: &[f64; N]) {
 #[derive(Debug)]
 pub struct ClosedLoopWork {
     ys: Vec<f64>,
+    us: Vec<f64>,
     ts: Vec<f64>,
     y: Vec<f64>,
     y1: Vec<f64>,
@@ -582,6 +583,7 @@ impl Default for ClosedLoopWork {
     fn default() -> Self {
         ClosedLoopWork {
             ys: Vec::new(),
+            us: Vec::new(),
             ts: Vec::new(),
             y: vec![0.0; N],
             y1: vec![0.0; N],
@@ -599,6 +601,12 @@ impl ClosedLoopWork {
     /// The trajectory flown last: states at the step boundaries (`boundaries x 9`).
     pub fn states(&self) -> &[f64] {
         &self.ys
+    }
+
+    /// The solver controls `(u_a,c, u_alpha)` flown at the step boundaries (nominal plus
+    /// correction, limited; `boundaries x 2`).
+    pub fn controls(&self) -> &[f64] {
+        &self.us
     }
 }
 
@@ -671,6 +679,7 @@ pub fn fly_closed_loop(
     p.with_ctx(|c| *c = hsv_dynamics::EvalContext::new());
     let mut ctrl = controls.clone();
     w.ys.clear();
+    w.us.clear();
     w.ts.clear();
     r.initial_state(&[], &mut w.y);
     if w.y.iter().any(|v| !v.is_finite()) {
@@ -802,6 +811,9 @@ pub fn fly_closed_loop(
                 rhs.eval(ctrl, a, &w.y, &mut w.k1);
                 have_k1 = true;
             }
+            if steps == 0 {
+                w.us.extend_from_slice(&rhs.u);
+            }
             let mut f = |tt: f64, yy: &[f64], out: &mut [f64]| rhs.eval(ctrl, tt, yy, out);
             rk4_step(&mut f, a, h, &w.y, &w.k1, &mut w.y1, &mut w.rk);
             if w.y1.iter().any(|v| !v.is_finite()) {
@@ -828,6 +840,7 @@ pub fn fly_closed_loop(
                 finished = true;
             }
             f(tend, &w.y1, &mut w.fbuf);
+            w.us.extend_from_slice(&rhs.u);
             steps += 1;
             w.ys.extend_from_slice(&w.y1);
             w.ts.push(tend);

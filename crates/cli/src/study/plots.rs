@@ -200,15 +200,19 @@ fn column(records: &[SampleRecord], name: &str) -> Vec<f64> {
         .collect()
 }
 
-/// The study figures, written into `dir`: histograms of the propellant, the terminal miss and
-/// the largest Q (`hist_<column>.png`, the nominal as a red line) and scatter plots of the
-/// propellant and the terminal miss against the largest Q (`scatter_<y>_vs_<x>.png`, the
-/// samples `worst` in red). Returns the files written.
+/// The study figures of one mode's records, written into `dir`: histograms of the propellant,
+/// the terminal miss and the largest Q (`hist_<column><suffix>.png`, the nominal as a red line)
+/// and scatter plots of the propellant and the terminal miss against the largest Q
+/// (`scatter_<y>_vs_<x><suffix>.png`, the samples `worst` in red). `mode` names the mode in
+/// the titles (`suffix` "" for the open loop, `_closed_loop`, `_reoptimize`). Returns the
+/// files written.
 pub fn write_study_plots(
     dir: &Path,
     records: &[SampleRecord],
     nominal: &super::replay::Outcome,
     worst: &[u64],
+    mode: &str,
+    suffix: &str,
 ) -> Result<Vec<PathBuf>, CliError> {
     let nom = outcome_values(nominal);
     let nominal_of = |name: &str| {
@@ -226,10 +230,10 @@ pub fn write_study_plots(
         ("q_max_psf", "max Q (psf)"),
     ] {
         let v = column(records, name);
-        let title = format!("{name}: {n_ok} samples (red: nominal)");
+        let title = format!("{name}, {mode}: {n_ok} samples (red: nominal)");
         out.push(write(
             dir,
-            &format!("hist_{name}.png"),
+            &format!("hist_{name}{suffix}.png"),
             histogram(&v, bins, nominal_of(name), &title, label),
         )?);
     }
@@ -248,11 +252,11 @@ pub fn write_study_plots(
             .collect();
         out.push(write(
             dir,
-            &format!("scatter_{name}_vs_q_max_psf.png"),
+            &format!("scatter_{name}_vs_q_max_psf{suffix}.png"),
             scatter(
                 &pts,
                 &marked,
-                &format!("{name} vs max Q (red: the worst cases by terminal miss)"),
+                &format!("{name} vs max Q, {mode} (red: the worst cases by terminal miss)"),
                 "max Q (psf)",
                 label,
             ),

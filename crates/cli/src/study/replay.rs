@@ -343,6 +343,25 @@ impl<'a> Replay<'a> {
         (gq, gt)
     }
 
+    /// The leg's derived channels ([`crate::legs::channels::DERIVED`]) as flown: the figure
+    /// quantities over the dispersed model at the sample's density ratio, the alpha command of
+    /// the Q hold sensing the true Q and dQ/dt, and the heat flux at the true density
+    /// (`sqrt(k)` times the model's: Sutton-Graves); the propellant from the sample's initial
+    /// mass.
+    pub(crate) fn derived_channels(&self, t: f64, x: &[f64], u: &[f64]) -> [f64; 23] {
+        let (k, _) = self.set_density(x);
+        let (x7, u7) = Self::split(x);
+        let d = hsv_dynamics::derived::derived7(&self.model, &x7, &u7, &mut self.ctx.borrow_mut());
+        let mut f = [0.0; N];
+        self.dynamics(t, x, u, 0, &mut f);
+        let alpha_command = f[7] * self.leg.lag_s + x[7];
+        let heat = k.sqrt() * self.leg.heat_flux_and_grad(x).0;
+        let mut v = crate::legs::channels::derived_values(self.leg, &d, x, alpha_command, heat);
+        // the propellant from the sample's own initial mass (the leg's is the nominal's)
+        v[crate::legs::channels::PROPELLANT_LB] = (self.x0[6] - x[6]) * G0_FT_S2;
+        v
+    }
+
     /// True Q \[psf\].
     pub(crate) fn q_true(&self, x: &[f64]) -> f64 {
         let (k, _) = self.set_density(x);
