@@ -143,6 +143,19 @@ pub struct VehicleSection {
     /// says), `tensor_hermite`, `draper` or `linear` (all five tables).
     #[serde(default = "default_interp")]
     pub interpolation: String,
+    /// Constant factor on the lift coefficient (basic CL and elevon dCL) [-], [0.5, 2]
+    /// (default 1: the tables as read; `crate::legs::table_scale`).
+    #[serde(default = "default_scale")]
+    pub cl_scale: f64,
+    /// Constant factor on the drag coefficient (basic CD and elevon dCD) [-], [0.5, 2].
+    #[serde(default = "default_scale")]
+    pub cd_scale: f64,
+    /// Constant factor on the air-breathing thrust coefficient CT [-], [0.5, 2].
+    #[serde(default = "default_scale")]
+    pub ct_scale: f64,
+    /// Constant factor on the air-breathing specific impulse [-], [0.5, 2].
+    #[serde(default = "default_scale")]
+    pub isp_scale: f64,
 }
 
 impl Default for VehicleSection {
@@ -151,8 +164,16 @@ impl Default for VehicleSection {
             file: None,
             atmosphere: default_atmosphere(),
             interpolation: default_interp(),
+            cl_scale: default_scale(),
+            cd_scale: default_scale(),
+            ct_scale: default_scale(),
+            isp_scale: default_scale(),
         }
     }
+}
+
+fn default_scale() -> f64 {
+    1.0
 }
 
 fn default_atmosphere() -> String {
@@ -361,6 +382,19 @@ pub struct ControlsSection {
     /// Dynamic-pressure hold loop, rate gain [deg of alpha per psf/s of dQ/dt] (0: off).
     #[serde(default)]
     pub q_hold_kd_deg_per_psf_s: f64,
+    /// Gain schedule of the dynamic-pressure hold loop: the Q_D \[psf\] at which
+    /// `q_hold_kp_deg_per_psf` and `q_hold_kd_deg_per_psf_s` apply, [100, 3000].
+    /// Given, both gains are multiplied by `(Q_ref / Q_D)^q_hold_gain_exponent`
+    /// ([`ControlsSection::q_hold_gain_scale`]), so the loop keeps its
+    /// bandwidth and damping when Q_D is swept (the loop gain `dQ''/dalpha`
+    /// grows as Q_D^2, docs/LEGS.md). Absent: the gains as given at every Q_D.
+    /// At Q_D = Q_ref the factor is exactly 1 (results bit for bit unchanged).
+    #[serde(default)]
+    pub q_hold_gain_reference_psf: Option<f64>,
+    /// Exponent of the gain schedule `(Q_ref / Q_D)^n` [-], [0, 4] (default 2:
+    /// the loop gain's Q^2). Unused without `q_hold_gain_reference_psf`.
+    #[serde(default = "default_gain_exponent")]
+    pub q_hold_gain_exponent: f64,
     /// Lowest flown angle of attack \[deg\], penalised below (the inequality
     /// penalty of Eq V.9 with the gain schedule of `[cost]`, per 0.1 deg).
     /// Omit for no floor, or give the aero data's lowest alpha (the winged
@@ -372,6 +406,29 @@ pub struct ControlsSection {
 fn default_lag() -> f64 {
     2.0
 }
+fn default_gain_exponent() -> f64 {
+    2.0
+}
+
+impl ControlsSection {
+    /// The factor of the Q-hold gains at dynamic-pressure target `q_d_psf`:
+    /// `(q_hold_gain_reference_psf / q_d_psf)^q_hold_gain_exponent`, exactly
+    /// 1.0 without a reference or at `q_d_psf` = the reference.
+    ///
+    /// ```
+    /// let mut c = hsv_cli::config::ControlsSection::default();
+    /// assert_eq!(c.q_hold_gain_scale(2000.0), 1.0);
+    /// c.q_hold_gain_reference_psf = Some(1000.0);
+    /// assert_eq!(c.q_hold_gain_scale(1000.0), 1.0);
+    /// assert_eq!(c.q_hold_gain_scale(2000.0), 0.25);
+    /// ```
+    pub fn q_hold_gain_scale(&self, q_d_psf: f64) -> f64 {
+        match self.q_hold_gain_reference_psf {
+            Some(q_ref) if q_ref != q_d_psf => (q_ref / q_d_psf).powf(self.q_hold_gain_exponent),
+            _ => 1.0,
+        }
+    }
+}
 
 impl Default for ControlsSection {
     fn default() -> Self {
@@ -380,6 +437,8 @@ impl Default for ControlsSection {
             phi_max: None,
             q_hold_kp_deg_per_psf: 0.0,
             q_hold_kd_deg_per_psf_s: 0.0,
+            q_hold_gain_reference_psf: None,
+            q_hold_gain_exponent: default_gain_exponent(),
             alpha_min_deg: None,
         }
     }
@@ -686,6 +745,15 @@ impl LegConfig {
             &self.vehicle.interpolation,
             &["vehicle_file", "tensor_hermite", "draper", "linear"],
         )?;
+        let (lo, hi) = crate::legs::table_scale::SCALE_RANGE;
+        for (f, v) in [
+            ("vehicle.cl_scale", self.vehicle.cl_scale),
+            ("vehicle.cd_scale", self.vehicle.cd_scale),
+            ("vehicle.ct_scale", self.vehicle.ct_scale),
+            ("vehicle.isp_scale", self.vehicle.isp_scale),
+        ] {
+            ck.range(f, v, lo, hi)?;
+        }
         if let Some(s) = &self.initial_state {
             let r_min = hsv_dynamics::planet::R_REF_FT - 5000.0;
             ck.range("initial_state.radius_ft", s.radius_ft, r_min, r_min + 1.0e6)?;
@@ -819,6 +887,15 @@ impl LegConfig {
             self.controls.q_hold_kd_deg_per_psf_s,
             0.0,
             10.0,
+        )?;
+        if let Some(q) = self.controls.q_hold_gain_reference_psf {
+            ck.range("controls.q_hold_gain_reference_psf", q, 100.0, 3000.0)?;
+        }
+        ck.range(
+            "controls.q_hold_gain_exponent",
+            self.controls.q_hold_gain_exponent,
+            0.0,
+            4.0,
         )?;
         if let Some(p) = self.controls.phi_max {
             ck.positive("controls.phi_max", p, 10.0)?;

@@ -411,3 +411,85 @@ fn study_writes_plots_and_worst_sample_histories() {
         );
     }
 }
+
+/// The Q-hold gain schedule (`controls.q_hold_gain_reference_psf`): at Q_D = the reference the
+/// factor is exactly 1 and the solve is bit for bit the unscheduled one; elsewhere both gains
+/// are multiplied by `(Q_ref / Q_D)^q_hold_gain_exponent`; out-of-range values are typed errors.
+#[test]
+fn q_hold_gain_schedule_is_the_identity_at_its_reference() {
+    let text = short_leg2_text();
+    let with = |extra: &str, q_d: f64| {
+        let t = text
+            .replace(
+                "q_hold_kd_deg_per_psf_s = 0.46",
+                &format!("q_hold_kd_deg_per_psf_s = 0.46\n{extra}"),
+            )
+            .replace("q_target_psf = 1000.0", &format!("q_target_psf = {q_d:?}"));
+        LegConfig::parse(&t, "leg2-short.toml").unwrap()
+    };
+    let plain = hsv_cli::legs::solve_config(with("", 1000.0), &mut ()).unwrap();
+    let sched =
+        hsv_cli::legs::solve_config(with("q_hold_gain_reference_psf = 1000.0", 1000.0), &mut ())
+            .unwrap();
+    assert_eq!(plain.iterations, sched.iterations);
+    assert_eq!(plain.solution.states, sched.solution.states);
+    assert_eq!(plain.propellant_lb.to_bits(), sched.propellant_lb.to_bits());
+    // at 1250 psf: the gains scaled by (1000/1250)^2 (default exponent) and ^1
+    let g = |extra: &str| {
+        hsv_cli::legs::setup(with(extra, 1250.0), &mut ())
+            .unwrap()
+            .problem
+            .q_hold
+    };
+    let base = g("");
+    let s2 = g("q_hold_gain_reference_psf = 1000.0");
+    let s1 = g("q_hold_gain_reference_psf = 1000.0\nq_hold_gain_exponent = 1.0");
+    for i in 0..2 {
+        assert!((s2[i] / base[i] - 0.64).abs() < 1e-15, "{s2:?} {base:?}");
+        assert!((s1[i] / base[i] - 0.8).abs() < 1e-15, "{s1:?} {base:?}");
+    }
+    for (extra, field) in [
+        (
+            "q_hold_gain_reference_psf = 50.0",
+            "controls.q_hold_gain_reference_psf",
+        ),
+        (
+            "q_hold_gain_exponent = 5.0",
+            "controls.q_hold_gain_exponent",
+        ),
+    ] {
+        let t = text.replace(
+            "q_hold_kd_deg_per_psf_s = 0.46",
+            &format!("q_hold_kd_deg_per_psf_s = 0.46\n{extra}"),
+        );
+        let e = LegConfig::parse(&t, "leg2-short.toml").unwrap_err();
+        assert!(matches!(e, ConfigError::Range { .. }), "{e}");
+        assert!(e.to_string().contains(field), "{e}");
+    }
+}
+
+/// A warm start that reaches its iteration limit is solved again from the config's guess with
+/// its Q-tracking profile capped at the point's Q_D (leg 1's shipped profile rises to 1000 psf):
+/// leg 1 at 500 psf warm-started from 1000 psf stops at 2000 iterations, the re-solve converges
+/// (463 iterations measured) below Q_D + 5 psf; the base point is untouched (the plain solve).
+#[test]
+fn iteration_limit_is_retried_from_the_profile_capped_at_q_d() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(cases().join("leg1.toml"), dir.path().join("leg1.toml")).unwrap();
+    let path = qd_sweep(dir.path(), "leg1.toml", "[500.0, 1000.0]", "");
+    let cfg = SweepConfig::load(&path).unwrap();
+    assert_eq!(cfg.start, 1);
+    let r = sweep::run(&cfg, 2, &no_progress).unwrap();
+    let (low, base) = (&r.points[0], &r.points[1]);
+    eprintln!("{low:?}");
+    assert!(low.converged, "{low:?}");
+    assert_eq!(low.warm_from, Some(1));
+    assert_eq!(low.legs[0].warm_failed_iterations, Some(2000));
+    assert!(low.legs[0].iterations < 2000);
+    assert_eq!(low.iterations, 2000 + low.legs[0].iterations);
+    assert!(low.q_max_psf < 505.0, "{low:?}");
+    // less Q, more propellant to 2000 ft/s
+    assert!(low.propellant_lb > base.propellant_lb);
+    assert_eq!(base.legs[0].warm_failed_iterations, None);
+    assert!(base.converged);
+}

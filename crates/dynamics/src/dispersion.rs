@@ -43,10 +43,11 @@
 //! assert!((a.cd / b.cd - 1.05 * 1.02).abs() < 1e-12);
 //! ```
 
-use std::cell::Cell;
+use std::cell::{Cell, RefCell};
 
 use crate::vehicle::{
-    Aero, Limits, MassProperties, OutOfRangeLog, Propulsion, PropulsionAlpha, Reference, Rocket,
+    Aero, AeroDelta, ElevonSection, Limits, MassProperties, OutOfRangeLog, Propulsion,
+    PropulsionAlpha, Reference, Rocket,
 };
 use crate::vehicle_model::VehicleModel;
 
@@ -196,18 +197,8 @@ pub struct CoefficientDispersion {
     pub additive: Perturbation,
 }
 
-impl CoefficientDispersion {
-    /// `(e, de/dM, a, da/dM)` at Mach `mach`.
-    #[inline]
-    fn terms(&self, mach: f64) -> [f64; 4] {
-        let (e, de) = self.relative.eval(mach);
-        let (a, da) = self.additive.eval(mach);
-        [e, de, a, da]
-    }
-}
-
-/// Perturb `(value, [d/dM, d/dalpha, d/ddelta_e])` by the terms `(e, de/dM, a, da/dM)` of
-/// [`CoefficientDispersion::terms`], then scale by `k`.
+/// Perturb `(value, [d/dM, d/dalpha, d/ddelta_e])` by the Mach terms `(e, de/dM, a, da/dM)`
+/// of one coefficient, then scale by `k`.
 #[inline]
 fn apply_terms([e, de, a, da]: [f64; 4], k: f64, v: &mut f64, d: &mut [f64; 3]) {
     let f = 1.0 + e;
@@ -217,11 +208,13 @@ fn apply_terms([e, de, a, da]: [f64; 4], k: f64, v: &mut f64, d: &mut [f64; 3]) 
     *v = k * (f * *v + a);
 }
 
-/// The Mach terms of the CL, CD and Cm dispersions at one Mach number (its bits).
+/// The Mach terms of the CL, CD and Cm dispersions (`(e, de/dM, a, da/dM)` each) and of the
+/// CT and Isp dispersions (`(e, de/dM)`) at one Mach number (its bits).
 #[derive(Debug, Clone, Copy)]
 struct MachTerms {
     mach_bits: u64,
     terms: [[f64; 4]; 3],
+    propulsion: [(f64, f64); 2],
 }
 
 /// The dispersions of one sample (see the module docs for how each enters).
@@ -250,7 +243,7 @@ pub struct Dispersed<V> {
     /// The CL, CD and Cm Mach terms at the last Mach number asked: the iterates of one elevon
     /// trim share their Mach number, so the six perturbation evaluations are made once per
     /// model evaluation instead of once per iterate (same values, same bits).
-    mach_terms: Cell<MachTerms>,
+    mach_terms: RefCell<MachTerms>,
 }
 
 impl<V: VehicleModel> Dispersed<V> {
@@ -260,12 +253,27 @@ impl<V: VehicleModel> Dispersed<V> {
             inner,
             dispersion,
             density_ratio: Cell::new(1.0),
-            mach_terms: Cell::new(MachTerms {
+            mach_terms: RefCell::new(MachTerms {
                 // a NaN's bits: no Mach number asked matches them
                 mach_bits: f64::NAN.to_bits(),
                 terms: [[0.0; 4]; 3],
+                propulsion: [(0.0, 0.0); 2],
             }),
         }
+    }
+
+    /// The eight Mach fields: CL, CD, Cm (relative, additive), CT and Isp (relative).
+    fn mach_fields(d: &VehicleDispersion) -> [&Perturbation; 8] {
+        [
+            &d.cl.relative,
+            &d.cl.additive,
+            &d.cd.relative,
+            &d.cd.additive,
+            &d.cm.relative,
+            &d.cm.additive,
+            &d.ct_relative,
+            &d.isp_relative,
+        ]
     }
 
     /// Set the density ratio `k_rho` (true over model density) used by the next evaluations.
@@ -280,18 +288,42 @@ impl<V: VehicleModel> Dispersed<V> {
         self.density_ratio.get()
     }
 
+    /// The Mach terms at `mach` (cached, see `mach_terms`).
+    #[inline]
+    fn terms_at(&self, mach: f64) -> std::cell::Ref<'_, MachTerms> {
+        if self.mach_terms.borrow().mach_bits != mach.to_bits() {
+            let p = Self::mach_fields(&self.dispersion).map(|f| f.eval(mach));
+            let t = |e: (f64, f64), a: (f64, f64)| [e.0, e.1, a.0, a.1];
+            *self.mach_terms.borrow_mut() = MachTerms {
+                mach_bits: mach.to_bits(),
+                terms: [t(p[0], p[1]), t(p[2], p[3]), t(p[4], p[5])],
+                propulsion: [p[6], p[7]],
+            };
+        }
+        self.mach_terms.borrow()
+    }
+
+    /// [`Dispersed::disperse_aero`] on the values and delta_e partials only (the same
+    /// operations on them, so the same bits).
+    #[inline]
+    fn disperse_delta(&self, mach: f64, mut a: AeroDelta) -> AeroDelta {
+        let k = self.density_ratio.get();
+        let c = self.terms_at(mach);
+        let one = |[e, _, add, _]: [f64; 4], v: &mut f64, d2: &mut f64| {
+            let f = 1.0 + e;
+            *d2 *= k * f;
+            *v = k * (f * *v + add);
+        };
+        one(c.terms[0], &mut a.cl, &mut a.dcl_de);
+        one(c.terms[1], &mut a.cd, &mut a.dcd_de);
+        one(c.terms[2], &mut a.cm, &mut a.dcm_de);
+        a
+    }
+
     #[inline]
     fn disperse_aero(&self, mach: f64, mut a: Aero) -> Aero {
         let k = self.density_ratio.get();
-        let mut c = self.mach_terms.get();
-        if c.mach_bits != mach.to_bits() {
-            let d = &self.dispersion;
-            c = MachTerms {
-                mach_bits: mach.to_bits(),
-                terms: [d.cl.terms(mach), d.cd.terms(mach), d.cm.terms(mach)],
-            };
-            self.mach_terms.set(c);
-        }
+        let c = self.terms_at(mach);
         apply_terms(c.terms[0], k, &mut a.cl, &mut a.dcl);
         apply_terms(c.terms[1], k, &mut a.cd, &mut a.dcd);
         apply_terms(c.terms[2], k, &mut a.cm, &mut a.dcm);
@@ -337,6 +369,27 @@ impl<V: VehicleModel> VehicleModel for Dispersed<V> {
         )
     }
     #[inline]
+    fn aero_basic_values(&self, mach: f64, alpha: f64, log: &mut OutOfRangeLog) -> Option<Aero> {
+        // undispersed, as `aero_basic`
+        self.inner.aero_basic_values(mach, alpha, log)
+    }
+    #[inline]
+    fn aero_delta(
+        &self,
+        basic: Option<&Aero>,
+        mach: f64,
+        alpha: f64,
+        delta_e: f64,
+        section: &mut ElevonSection,
+        log: &mut OutOfRangeLog,
+    ) -> AeroDelta {
+        self.disperse_delta(
+            mach,
+            self.inner
+                .aero_delta(basic, mach, alpha, delta_e, section, log),
+        )
+    }
+    #[inline]
     /// The inner vehicle's angle-of-attack engine effects, undispersed (the CT dispersion
     /// scales the thrust they act on).
     fn propulsion_alpha(
@@ -350,8 +403,7 @@ impl<V: VehicleModel> VehicleModel for Dispersed<V> {
     fn propulsion(&self, phi: f64, mach: f64, q_psf: f64, log: &mut OutOfRangeLog) -> Propulsion {
         let k = self.density_ratio.get();
         let mut p = self.inner.propulsion(phi, mach, k * q_psf, log);
-        let (et, det) = self.dispersion.ct_relative.eval(mach);
-        let (ei, dei) = self.dispersion.isp_relative.eval(mach);
+        let [(et, det), (ei, dei)] = self.terms_at(mach).propulsion;
         let (ft, fi) = (k * (1.0 + et), 1.0 + ei);
         // d/dQ of CT(phi, M, k Q): chain rule k dCT/dQ
         p.dct = [
@@ -366,6 +418,25 @@ impl<V: VehicleModel> VehicleModel for Dispersed<V> {
             fi * (k * p.disp[2]),
         ];
         p.isp_s *= fi;
+        p
+    }
+    /// [`VehicleModel::propulsion`]'s CT and Isp (the same operations on them, so the same
+    /// bits), partials zero.
+    #[inline]
+    fn propulsion_values(
+        &self,
+        phi: f64,
+        mach: f64,
+        q_psf: f64,
+        log: &mut OutOfRangeLog,
+    ) -> Propulsion {
+        let k = self.density_ratio.get();
+        let mut p = self.inner.propulsion_values(phi, mach, k * q_psf, log);
+        let [(et, _), (ei, _)] = self.terms_at(mach).propulsion;
+        p.ct_ft2 *= k * (1.0 + et);
+        p.isp_s *= 1.0 + ei;
+        p.dct = [0.0; 3];
+        p.disp = [0.0; 3];
         p
     }
     fn mass_properties(&self, mass_lbm: f64) -> MassProperties {

@@ -145,6 +145,7 @@ pub(crate) fn engine_generic<V: VehicleModel + ?Sized, D: Scalar>(
 /// Generic forces: returns `(F1, F2, F3 without gravity, mdot, L, D, T)`; `engine` is
 /// [`engine_generic`] at the same point (`None`: the model without angle-of-attack effects).
 #[allow(clippy::too_many_arguments)]
+#[inline]
 pub(crate) fn forces_generic<V: VehicleModel + ?Sized, D: Scalar>(
     veh: &V,
     engines: Engines,
@@ -155,6 +156,27 @@ pub(crate) fn forces_generic<V: VehicleModel + ?Sized, D: Scalar>(
     ua: D,
     ur: D,
     engine: Option<&EngineD<D>>,
+    log: &mut OutOfRangeLog,
+) -> ([D; 3], D, D, D, D) {
+    forces_generic_with(veh, engines, aero, air, v, alpha, ua, ur, engine, None, log)
+}
+
+/// [`forces_generic`]; `values_only = Some((sin(alpha), cos(alpha)))` (`D = f64` callers,
+/// whose partials are multiplied by zero dual parts) evaluates the air-breathing tables
+/// without their partials ([`VehicleModel::propulsion_values`]) and uses the given sine and
+/// cosine: the same results, bit for bit.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn forces_generic_with<V: VehicleModel + ?Sized, D: Scalar>(
+    veh: &V,
+    engines: Engines,
+    aero: Option<(&Aero, [D; 3])>,
+    air: &Air<D>,
+    v: [D; 3],
+    alpha: D,
+    ua: D,
+    ur: D,
+    engine: Option<&EngineD<D>>,
+    values_only: Option<(f64, f64)>,
     log: &mut OutOfRangeLog,
 ) -> ([D; 3], D, D, D, D) {
     let re = veh.reference();
@@ -178,7 +200,11 @@ pub(crate) fn forces_generic<V: VehicleModel + ?Sized, D: Scalar>(
         mdot -= e.ta / e.isp / G0_FT_S2;
     } else if engines.airbreathing {
         let phi = ua * ua;
-        let p = veh.propulsion(phi.re(), air.mach.re(), air.q.re(), log);
+        let p = if values_only.is_some() {
+            veh.propulsion_values(phi.re(), air.mach.re(), air.q.re(), log)
+        } else {
+            veh.propulsion(phi.re(), air.mach.re(), air.q.re(), log)
+        };
         let args = [phi, air.mach, air.q];
         let ct = lift3(p.ct_ft2, &p.dct, args);
         let isp = lift3(p.isp_s, &p.disp, args);
@@ -197,7 +223,10 @@ pub(crate) fn forces_generic<V: VehicleModel + ?Sized, D: Scalar>(
     if engine.is_none() {
         thrust_mag = thrust;
     }
-    let (sa, ca) = (alpha.sin(), alpha.cos());
+    let (sa, ca) = match values_only {
+        Some((s, c)) => (D::from(s), D::from(c)),
+        None => (alpha.sin(), alpha.cos()),
+    };
     let (ft, fn_) = if engine.is_some() {
         (
             thrust * ca - thrust_up * sa - drag,

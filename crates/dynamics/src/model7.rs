@@ -26,10 +26,10 @@ use crate::atmosphere::Atmosphere;
 use crate::eom::{Scalar, dpart, translational, translational_partials};
 use crate::forces::{
     Air, EngineD, Engines, G, Idx, air, air_grad, comb, engine_generic, engine_grad,
-    forces_generic, forces_grad,
+    forces_generic_with, forces_grad,
 };
 use crate::planet::Planet;
-use crate::trim::{TrimResult, TrimStatus, trim_elevon_with};
+use crate::trim::{TrimOutput, TrimResult, TrimStatus, trim_elevon_sc};
 use crate::units::G0_FT_S2;
 use crate::vehicle::Aero;
 use crate::vehicle_model::VehicleModel;
@@ -130,14 +130,26 @@ impl<V: VehicleModel> Model7<V> {
         Self { vehicle, options }
     }
 
-    fn trim(&self, mach: f64, alpha: f64, k: f64, cm_e: f64, ctx: &mut EvalContext) -> TrimResult {
-        let t = trim_elevon_with(
+    #[allow(clippy::too_many_arguments)]
+    fn trim(
+        &self,
+        mach: f64,
+        alpha: f64,
+        sc: (f64, f64),
+        k: f64,
+        cm_e: f64,
+        output: TrimOutput,
+        ctx: &mut EvalContext,
+    ) -> TrimResult {
+        let t = trim_elevon_sc(
             &self.vehicle,
             mach,
             alpha,
+            sc,
             k,
             cm_e,
             ctx.delta_e_prev_rad,
+            output,
             &mut ctx.log,
         );
         ctx.record_trim(&t, mach, alpha);
@@ -149,12 +161,29 @@ impl<V: VehicleModel> Model7<V> {
     /// lifted with their partials; the trim is solved at the real parts and its derivative
     /// enters through one implicit-function (Newton) correction, Eq V.141.
     pub fn f_generic<D: Scalar>(&self, x: &[D; 7], u: &[D; 3], ctx: &mut EvalContext) -> [D; 7] {
+        self.f_with(x, u, TrimOutput::Full, ctx)
+    }
+
+    /// [`Model7::f_generic`]; `TrimOutput::Values` (for `D = f64` only, whose dual parts are
+    /// zero) skips the partials that only the dual parts would carry (trim derivative, the
+    /// aerodynamic and propulsion partials): the same f, bit for bit.
+    #[inline]
+    fn f_with<D: Scalar>(
+        &self,
+        x: &[D; 7],
+        u: &[D; 3],
+        output: TrimOutput,
+        ctx: &mut EvalContext,
+    ) -> [D; 7] {
         let o = &self.options;
         let [r, _lon, lat, v1, v2, v3, m] = *x;
         let [ua, ur, alpha] = *u;
         let air = air(&o.atmosphere, o.planet.r_ref_ft, r, v1, v2, v3);
-        let (aero, delta, engine) = self.aero_trim_generic(&air, alpha, m, ua, ctx);
-        let (fv, mdot, _, _, _) = forces_generic(
+        let sc = alpha.re().sin_cos();
+        let (aero, delta, engine) = self.aero_trim_generic(&air, alpha, sc, m, ua, output, ctx);
+        // with zero dual parts (Values) the forces reuse the trim's sin and cos of alpha
+        let values = output == TrimOutput::Values;
+        let (fv, mdot, _, _, _) = forces_generic_with(
             &self.vehicle,
             o.engines,
             aero.as_ref().map(|a| (a, [air.mach, alpha, delta])),
@@ -164,6 +193,7 @@ impl<V: VehicleModel> Model7<V> {
             ua,
             ur,
             engine.as_ref(),
+            values.then_some(sc),
             &mut ctx.log,
         );
         let (gn, gd) = o.planet.gravity.accel_generic(r, lat);
@@ -187,17 +217,21 @@ impl<V: VehicleModel> Model7<V> {
     pub fn delta_e_generic<D: Scalar>(&self, x: &[D; 7], u: &[D; 3], ctx: &mut EvalContext) -> D {
         let o = &self.options;
         let air = air(&o.atmosphere, o.planet.r_ref_ft, x[0], x[3], x[4], x[5]);
-        self.aero_trim_generic(&air, u[2], x[6], u[0], ctx).1
+        let sc = u[2].re().sin_cos();
+        self.aero_trim_generic(&air, u[2], sc, x[6], u[0], TrimOutput::Full, ctx)
+            .1
     }
 
     /// Aerodynamics, elevon and engine (with its angle-of-attack effects) at one point, generic.
-    #[allow(clippy::type_complexity)]
+    #[allow(clippy::type_complexity, clippy::too_many_arguments)]
     fn aero_trim_generic<D: Scalar>(
         &self,
         air: &Air<D>,
         alpha: D,
+        sc: (f64, f64),
         m: D,
         ua: D,
+        output: TrimOutput,
         ctx: &mut EvalContext,
     ) -> (Option<Aero>, D, Option<EngineD<D>>) {
         let o = &self.options;
@@ -219,13 +253,20 @@ impl<V: VehicleModel> Model7<V> {
                     let t = self.trim(
                         air.mach.re(),
                         alpha.re(),
+                        sc,
                         k.re(),
                         cm_e.map_or(0.0, |c| c.re()),
+                        output,
                         ctx,
                     );
                     let a = t.aero;
                     let args0 = [air.mach, alpha, D::from(t.delta_e_rad)];
-                    delta = if t.status == TrimStatus::Converged {
+                    delta = if t.status == TrimStatus::Converged && output == TrimOutput::Values {
+                        // the Newton correction below with a zero dual part: the
+                        // moment residual g is finite (|g| <= TRIM_TOL), so
+                        // dpart(g) = g - g = +0 exactly
+                        D::from(t.delta_e_rad - 0.0 / t.g_delta)
+                    } else if t.status == TrimStatus::Converged {
                         let cl = crate::forces::lift3(a.cl, &a.dcl, args0);
                         let cd = crate::forces::lift3(a.cd, &a.dcd, args0);
                         let cm = crate::forces::lift3(a.cm, &a.dcm, args0);
@@ -258,7 +299,7 @@ impl<V: VehicleModel> Model7<V> {
     pub fn f(&self, x: &State7, u: &Control7, ctx: &mut EvalContext) -> State7 {
         let xa: [f64; 7] = (*x).into();
         let ua: [f64; 3] = (*u).into();
-        State7::from(self.f_generic(&xa, &ua, ctx))
+        State7::from(self.f_with(&xa, &ua, TrimOutput::Values, ctx))
     }
 
     /// f, f_x and f_u with analytic partials (appendix B) in one pass.
@@ -302,7 +343,15 @@ impl<V: VehicleModel> Model7<V> {
                             comb(&[(arm / sc, &e.eta_ct_g), (e.eta_ct / sc, &arm_g)]),
                         )
                     });
-                    let t = self.trim(air.v.mach, alpha, k, cm_e.map_or(0.0, |c| c.0), ctx);
+                    let t = self.trim(
+                        air.v.mach,
+                        alpha,
+                        alpha.sin_cos(),
+                        k,
+                        cm_e.map_or(0.0, |c| c.0),
+                        TrimOutput::Full,
+                        ctx,
+                    );
                     delta = t.delta_e_rad;
                     delta_g = comb(&[
                         (t.ddelta[0], &air.mach_g),

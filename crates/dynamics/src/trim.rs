@@ -31,7 +31,7 @@
 //! chains it with `Cm_T`'s gradient over (phi, M, Q, alpha, mass)). [`trim_elevon`] is
 //! `Cm_T = 0` and computes exactly what it computed before the engine term existed.
 
-use crate::vehicle::{Aero, OutOfRangeLog};
+use crate::vehicle::{Aero, AeroDelta, ElevonSection, OutOfRangeLog};
 use crate::vehicle_model::VehicleModel;
 
 /// Convergence tolerance on the moment-coefficient residual |g|.
@@ -65,9 +65,11 @@ pub struct TrimResult {
     pub residual: f64,
     /// dg/d delta_e at the solution [1/rad].
     pub g_delta: f64,
-    /// d delta_e/dM, d delta_e/d alpha, d delta_e/dk (zero when not converged).
+    /// d delta_e/dM, d delta_e/d alpha, d delta_e/dk (zero when not converged, and with
+    /// [`TrimOutput::Values`]).
     pub ddelta: [f64; 3],
-    /// Aerodynamics at the solution.
+    /// Aerodynamics at the solution (with [`TrimOutput::Values`] only the coefficients and
+    /// their delta_e partials; the Mach and alpha partials, Cmq and its partials zero).
     pub aero: Aero,
     /// Aerodynamic evaluations used.
     pub evaluations: u32,
@@ -75,8 +77,20 @@ pub struct TrimResult {
     pub status: TrimStatus,
 }
 
+/// What a trim solve returns besides the deflection.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TrimOutput {
+    /// The complete aerodynamics at the solution (all partials) and the trim derivative
+    /// (Jacobians, dual-number paths).
+    Full,
+    /// Only what the 7-state model's f needs: the coefficients and their delta_e partials at
+    /// the solution, `g_delta`; `ddelta` zero. Deflection, residual, evaluation count and
+    /// status are those of [`TrimOutput::Full`], bit for bit.
+    Values,
+}
+
 #[inline]
-fn moment(a: &Aero, k: f64, s: f64, c: f64) -> f64 {
+fn moment(a: &AeroDelta, k: f64, s: f64, c: f64) -> f64 {
     a.cm + k * (a.cd * s + a.cl * c)
 }
 
@@ -105,21 +119,91 @@ pub fn trim_elevon_with<V: VehicleModel + ?Sized>(
     warm: f64,
     log: &mut OutOfRangeLog,
 ) -> TrimResult {
-    let moment = |a: &Aero, k: f64, s: f64, c: f64| {
+    trim_elevon_output(
+        vehicle,
+        mach,
+        alpha,
+        k,
+        cm_engine,
+        warm,
+        TrimOutput::Full,
+        log,
+    )
+}
+
+/// [`trim_elevon_with`] returning what `output` asks for. The iterates evaluate only the
+/// coefficients and their delta_e partials ([`VehicleModel::aero_delta`], which keeps the
+/// elevon table's contraction over Mach and alpha between them); with [`TrimOutput::Full`]
+/// the complete aerodynamics are evaluated once more at the solution (same values, bit for
+/// bit; that evaluation's out-of-range records are not kept, so the log holds one record per
+/// iterate as before).
+#[allow(clippy::too_many_arguments)]
+pub fn trim_elevon_output<V: VehicleModel + ?Sized>(
+    vehicle: &V,
+    mach: f64,
+    alpha: f64,
+    k: f64,
+    cm_engine: f64,
+    warm: f64,
+    output: TrimOutput,
+    log: &mut OutOfRangeLog,
+) -> TrimResult {
+    trim_elevon_sc(
+        vehicle,
+        mach,
+        alpha,
+        alpha.sin_cos(),
+        k,
+        cm_engine,
+        warm,
+        output,
+        log,
+    )
+}
+
+/// [`trim_elevon_output`] with `(sin(alpha), cos(alpha))` given as `sc` (the 7-state model
+/// reuses them in its forces).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn trim_elevon_sc<V: VehicleModel + ?Sized>(
+    vehicle: &V,
+    mach: f64,
+    alpha: f64,
+    (s, c): (f64, f64),
+    k: f64,
+    cm_engine: f64,
+    warm: f64,
+    output: TrimOutput,
+    log: &mut OutOfRangeLog,
+) -> TrimResult {
+    let moment = |a: &AeroDelta, k: f64, s: f64, c: f64| {
         let g = moment(a, k, s, c);
         if cm_engine != 0.0 { g + cm_engine } else { g }
     };
     let lim = vehicle.limits();
     let (lo, hi) = (lim.delta_e_min_rad, lim.delta_e_max_rad);
-    let (s, c) = alpha.sin_cos();
     let mut evals = 0u32;
     // the basic coefficients do not depend on delta_e: evaluated once per
     // solve, only the elevon increments per iterate (same values)
-    let basic = vehicle.aero_basic(mach, alpha, log);
+    let full = output == TrimOutput::Full;
+    let basic = if full {
+        vehicle.aero_basic(mach, alpha, log)
+    } else {
+        vehicle.aero_basic_values(mach, alpha, log)
+    };
+    let mut section = ElevonSection::default();
     let mut eval = |d: f64, log: &mut OutOfRangeLog| {
         evals += 1;
-        let a = vehicle.aero_with_basic(basic.as_ref(), mach, alpha, d, log);
+        let a = vehicle.aero_delta(basic.as_ref(), mach, alpha, d, &mut section, log);
         (moment(&a, k, s, c), a)
+    };
+    // the complete aerodynamics at the solution `d` (Full), or the iterate's values
+    let finish = |d: f64, a: &AeroDelta| -> Aero {
+        if full {
+            let mut scratch = OutOfRangeLog::new();
+            vehicle.aero_with_basic(basic.as_ref(), mach, alpha, d, &mut scratch)
+        } else {
+            a.to_aero()
+        }
     };
     let one_deg = 1.0f64.to_radians();
     let mut d0 = warm.clamp(lo, hi);
@@ -132,7 +216,7 @@ pub fn trim_elevon_with<V: VehicleModel + ?Sized>(
     if g0.abs() > TRIM_TOL {
         let (mut d, mut g, mut a) = (d0, g0, a0);
         for _ in 0..MAX_NEWTON {
-            let gd = a.dcm[2] + k * (a.dcd[2] * s + a.dcl[2] * c);
+            let gd = a.dcm_de + k * (a.dcd_de * s + a.dcl_de * c);
             if !(gd.is_finite() && gd != 0.0) {
                 break;
             }
@@ -202,13 +286,13 @@ pub fn trim_elevon_with<V: VehicleModel + ?Sized>(
             } else {
                 (hi, gh, ah)
             };
-            let g_delta = a.dcm[2] + k * (a.dcd[2] * s + a.dcl[2] * c);
+            let g_delta = a.dcm_de + k * (a.dcd_de * s + a.dcl_de * c);
             return TrimResult {
                 delta_e_rad: d,
                 residual: g,
                 g_delta,
                 ddelta: [0.0; 3],
-                aero: a,
+                aero: finish(d, &a),
                 evaluations: evals,
                 status: TrimStatus::NoTrim {
                     g_at_min: gl,
@@ -250,16 +334,22 @@ pub fn trim_elevon_with<V: VehicleModel + ?Sized>(
             }
         }
     }
-    let (d, g, a) = best;
-    let g_delta = a.dcm[2] + k * (a.dcd[2] * s + a.dcl[2] * c);
-    let g_m = a.dcm[0] + k * (a.dcd[0] * s + a.dcl[0] * c);
-    let g_a = a.dcm[1] + k * (a.dcd[1] * s + a.cd * c + a.dcl[1] * c - a.cl * s);
-    let g_k = a.cd * s + a.cl * c;
+    let (d, g, p) = best;
+    let g_delta = p.dcm_de + k * (p.dcd_de * s + p.dcl_de * c);
+    let a = finish(d, &p);
+    let ddelta = if full {
+        let g_m = a.dcm[0] + k * (a.dcd[0] * s + a.dcl[0] * c);
+        let g_a = a.dcm[1] + k * (a.dcd[1] * s + a.cd * c + a.dcl[1] * c - a.cl * s);
+        let g_k = a.cd * s + a.cl * c;
+        [-g_m / g_delta, -g_a / g_delta, -g_k / g_delta]
+    } else {
+        [0.0; 3]
+    };
     TrimResult {
         delta_e_rad: d,
         residual: g,
         g_delta,
-        ddelta: [-g_m / g_delta, -g_a / g_delta, -g_k / g_delta],
+        ddelta,
         aero: a,
         evaluations: evals,
         status: TrimStatus::Converged,

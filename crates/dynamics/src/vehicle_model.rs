@@ -6,8 +6,8 @@
 
 use crate::units::RAD_PER_DEG;
 use crate::vehicle::{
-    Aero, Limits, MassProperties, OutOfRangeLog, Propulsion, PropulsionAlpha, Reference, Rocket,
-    Vehicle,
+    Aero, AeroDelta, ElevonSection, Limits, MassProperties, OutOfRangeLog, Propulsion,
+    PropulsionAlpha, Reference, Rocket, Vehicle,
 };
 
 /// A source of aerodynamic, propulsion and mass-property data (conventions of [`crate::vehicle`]:
@@ -43,8 +43,41 @@ pub trait VehicleModel {
         let _ = basic;
         self.aero(mach, alpha, delta_e, log)
     }
+    /// [`VehicleModel::aero_basic`] for callers that read only the coefficient values (the
+    /// 7-state model's f): a vehicle may leave the partials and Cmq zero. The values must be
+    /// those of [`VehicleModel::aero_basic`] bit for bit. Default: [`VehicleModel::aero_basic`].
+    fn aero_basic_values(&self, mach: f64, alpha: f64, log: &mut OutOfRangeLog) -> Option<Aero> {
+        self.aero_basic(mach, alpha, log)
+    }
+    /// The coefficients and delta_e partials of [`VehicleModel::aero_with_basic`] (bit for
+    /// bit), reading only the values of `basic`, for the iterates of an elevon trim at fixed
+    /// (Mach, alpha); `section` may keep work between such calls. Default: from
+    /// [`VehicleModel::aero_with_basic`].
+    fn aero_delta(
+        &self,
+        basic: Option<&Aero>,
+        mach: f64,
+        alpha: f64,
+        delta_e: f64,
+        section: &mut ElevonSection,
+        log: &mut OutOfRangeLog,
+    ) -> AeroDelta {
+        let _ = section;
+        AeroDelta::of(&self.aero_with_basic(basic, mach, alpha, delta_e, log))
+    }
     /// Air-breathing CT [ft^2] and Isp \[s\] with partials with respect to (phi, Mach, q_psf).
     fn propulsion(&self, phi: f64, mach: f64, q_psf: f64, log: &mut OutOfRangeLog) -> Propulsion;
+    /// [`VehicleModel::propulsion`] for callers that read only CT and Isp (bit for bit the
+    /// same; a vehicle may leave the partials zero). Default: [`VehicleModel::propulsion`].
+    fn propulsion_values(
+        &self,
+        phi: f64,
+        mach: f64,
+        q_psf: f64,
+        log: &mut OutOfRangeLog,
+    ) -> Propulsion {
+        self.propulsion(phi, mach, q_psf, log)
+    }
     /// Angle-of-attack effects on the air-breathing engine (seed IV.B.1): thrust factor, thrust
     /// direction and thrust-line offset at (Mach, alpha \[rad\]) with partials
     /// ([`PropulsionAlpha`]). `None` (the default) when the vehicle has none: the models then
@@ -103,8 +136,37 @@ impl VehicleModel for Vehicle {
         }
     }
     #[inline]
+    fn aero_basic_values(&self, mach: f64, alpha: f64, log: &mut OutOfRangeLog) -> Option<Aero> {
+        Some(Vehicle::aero_basic_values(self, mach, alpha, log))
+    }
+    #[inline]
+    fn aero_delta(
+        &self,
+        basic: Option<&Aero>,
+        mach: f64,
+        alpha: f64,
+        delta_e: f64,
+        section: &mut ElevonSection,
+        log: &mut OutOfRangeLog,
+    ) -> AeroDelta {
+        match basic {
+            Some(b) => Vehicle::aero_delta(self, b, mach, alpha, delta_e, section, log),
+            None => AeroDelta::of(&Vehicle::aero(self, mach, alpha, delta_e, log)),
+        }
+    }
+    #[inline]
     fn propulsion(&self, phi: f64, mach: f64, q_psf: f64, log: &mut OutOfRangeLog) -> Propulsion {
         Vehicle::propulsion(self, phi, mach, q_psf, log)
+    }
+    #[inline]
+    fn propulsion_values(
+        &self,
+        phi: f64,
+        mach: f64,
+        q_psf: f64,
+        log: &mut OutOfRangeLog,
+    ) -> Propulsion {
+        Vehicle::propulsion_values(self, phi, mach, q_psf, log)
     }
     #[inline]
     fn propulsion_alpha(
@@ -147,8 +209,31 @@ impl<T: VehicleModel + ?Sized> VehicleModel for &T {
     ) -> Aero {
         (**self).aero_with_basic(basic, mach, alpha, delta_e, log)
     }
+    fn aero_basic_values(&self, mach: f64, alpha: f64, log: &mut OutOfRangeLog) -> Option<Aero> {
+        (**self).aero_basic_values(mach, alpha, log)
+    }
+    fn aero_delta(
+        &self,
+        basic: Option<&Aero>,
+        mach: f64,
+        alpha: f64,
+        delta_e: f64,
+        section: &mut ElevonSection,
+        log: &mut OutOfRangeLog,
+    ) -> AeroDelta {
+        (**self).aero_delta(basic, mach, alpha, delta_e, section, log)
+    }
     fn propulsion(&self, phi: f64, mach: f64, q_psf: f64, log: &mut OutOfRangeLog) -> Propulsion {
         (**self).propulsion(phi, mach, q_psf, log)
+    }
+    fn propulsion_values(
+        &self,
+        phi: f64,
+        mach: f64,
+        q_psf: f64,
+        log: &mut OutOfRangeLog,
+    ) -> Propulsion {
+        (**self).propulsion_values(phi, mach, q_psf, log)
     }
     fn propulsion_alpha(
         &self,

@@ -916,6 +916,113 @@ pub(crate) fn eval_multi_f64<const GRAD: bool>(
     eval_multi::<f64, GRAD>(inner, vrec, x, values, grads)
 }
 
+/// The 3-D tensor-product record block at `base` contracted over axes 0
+/// and 1 with their value weights `h0`, `h1`: the two 4-lane partial sums
+/// (axis-2 corner 0 and 1; lanes = derivative masks over axes 1 and 2) of
+/// [`tensor`] for `N = 3` after its stage 0 and `fold_a`, by the same
+/// operations in the same order (the AVX2 kernel computes the same lanes).
+/// [`section3_eval`] finishes the contraction for any point of the block's
+/// axis-2 cell.
+#[inline(always)]
+fn section3_sums(inner: &Inner, base: usize, h0: &[f64; 4], h1: &[f64; 4]) -> [[f64; 4]; 2] {
+    let data = &inner.data[..];
+    let off = &inner.corner_off;
+    let mut va = [0.0; 16];
+    for cp in 0..4 {
+        let a = &data[base + off[2 * cp]..][..8];
+        let b = &data[base + off[2 * cp + 1]..][..8];
+        for m in 0..4 {
+            va[cp * 4 + m] = a[m] * h0[0] + b[m] * h0[1] + a[4 + m] * h0[2] + b[4 + m] * h0[3];
+        }
+    }
+    fold_a(&va, &lanes_a(h1, 0), &lanes_a(h1, 1))
+}
+
+/// [`section3_sums`] for `nv` variables, baseline target.
+#[inline(never)]
+fn section3_sums_base(
+    inner: &Inner,
+    base: usize,
+    vrec: usize,
+    h0: &[f64; 4],
+    h1: &[f64; 4],
+    out: &mut [[[f64; 4]; 2]],
+) {
+    for (v, o) in out.iter_mut().enumerate() {
+        *o = section3_sums(inner, base + v * vrec, h0, h1);
+    }
+}
+
+/// Value and axis-2 derivative from the partial sums `u` of
+/// [`section3_sums`] and the axis-2 weights `w`: the last fold of
+/// [`tensor`] (`fold_b`, lanes added `(l0 + l1) + (l2 + l3)`), so the same
+/// bits as the full kernel's value and `grad[2]`.
+#[inline(always)]
+fn section3_eval(u: &[[f64; 4]; 2], h2: &[f64; 4], dh2: &[f64; 4]) -> (f64, f64) {
+    (
+        fold_b(u, &lanes_b(h2, 0), &lanes_b(h2, 1)),
+        fold_b(u, &lanes_b(dh2, 0), &lanes_b(dh2, 1)),
+    )
+}
+
+/// [`section3_eval`] for every variable of `sums` (`values[v]`, `dlast[v]`),
+/// through the AVX2 kernel when the table uses it (the same bits).
+#[inline(always)]
+pub(crate) fn section3_eval_all(
+    inner: &Inner,
+    sums: &[[[f64; 4]; 2]],
+    h2: &[f64; 4],
+    dh2: &[f64; 4],
+    values: &mut [f64],
+    dlast: &mut [f64],
+) {
+    #[cfg(target_arch = "x86_64")]
+    if inner.simd {
+        // SAFETY: `inner.simd` is set only when the CPU reports AVX2.
+        unsafe { avx2::section3_eval(sums, h2, dh2, values, dlast) };
+        return;
+    }
+    for ((u, v), d) in sums.iter().zip(values.iter_mut()).zip(dlast.iter_mut()) {
+        (*v, *d) = section3_eval(u, h2, dh2);
+    }
+}
+
+/// Weights of axis `k` of a 3-D tensor table at `xk`: `(cell, value
+/// weights, derivative weights, out of range)` (the generic per-axis code,
+/// which gives the same bits as the AVX2 kernel's lane-packed weights).
+#[inline(always)]
+#[allow(clippy::type_complexity)]
+pub(crate) fn tensor_axis(
+    inner: &Inner,
+    k: usize,
+    xk: f64,
+) -> Result<(usize, [f64; 4], [f64; 4], bool), TableError> {
+    let (i, w, out) = axis_weights::<f64, TENSOR>(inner, k, xk, None)?;
+    Ok((i, w.h, w.dh, out))
+}
+
+/// The partial sums of [`section3_sums`] for the first `out.len()`
+/// variables of a 3-D tensor table (records `vrec` apart) on the cell
+/// `(i0, i1, i2)`, with the value weights `h0`, `h1` of axes 0 and 1.
+pub(crate) fn section3_build(
+    inner: &Inner,
+    vrec: usize,
+    (i0, h0): (usize, &[f64; 4]),
+    (i1, h1): (usize, &[f64; 4]),
+    i2: usize,
+    out: &mut [[[f64; 4]; 2]],
+) {
+    let st = &inner.node_stride;
+    let base = (i0 * st[0] + i1 * st[1] + i2 * st[2]) * inner.rec + inner.start;
+    #[cfg(target_arch = "x86_64")]
+    if inner.simd {
+        // SAFETY: `inner.simd` is set only when the CPU reports AVX2.
+        unsafe { avx2::section3_sums(inner, base, vrec, h0, h1, out) };
+        return;
+    }
+    section3_sums_base(inner, base, vrec, h0, h1, out);
+}
+
 /// Dispatch on the table's scheme and dimension count. `x.len() == ndim`
 /// and, when `GRAD`, `grad.len() >= ndim` are checked by the caller.
 #[inline]

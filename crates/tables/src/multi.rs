@@ -11,6 +11,41 @@ use crate::options::TableOptions;
 use crate::table::{AxisMask, Inner, Table};
 use std::sync::Arc;
 
+/// Largest variable count of a [`LastAxisSection`].
+pub const SECTION_MAX_VARS: usize = 8;
+
+/// The work of a [`MultiTable::eval_last`] evaluation that depends only on
+/// the coordinates of all axes but the last (and on the last axis' cell),
+/// kept for the next call: a root finder along the last axis (e.g. an
+/// elevon trim in `delta_e` at fixed Mach and angle of attack) then pays
+/// for the contraction over the other axes once, and each iterate only for
+/// the last axis' weights and one fold per variable. Start from
+/// `LastAxisSection::default()`; the section checks the coordinates itself
+/// (by their bits), so a stale one is never used. `NV` (at most
+/// [`SECTION_MAX_VARS`]) is the number of leading variables evaluated.
+#[derive(Debug, Clone, Copy)]
+pub struct LastAxisSection<const NV: usize> {
+    /// Bits of the fixed coordinates `x[0]`, `x[1]`.
+    key: [u64; 2],
+    /// Last-axis cell of `sums` (`usize::MAX`: none yet).
+    cell: usize,
+    /// Out-of-range mask of the fixed axes.
+    mask: u8,
+    /// Per variable, the partial sums of the 3-D tensor kernel.
+    sums: [[[f64; 4]; 2]; NV],
+}
+
+impl<const NV: usize> Default for LastAxisSection<NV> {
+    fn default() -> Self {
+        LastAxisSection {
+            key: [0; 2],
+            cell: usize::MAX,
+            mask: 0,
+            sums: [[[0.0; 4]; 2]; NV],
+        }
+    }
+}
+
 /// Several dependent variables sharing one N-D grid and one [`TableOptions`]
 /// (e.g. CL, CD and Cm on (Mach, alpha)), evaluated in one pass.
 ///
@@ -230,6 +265,108 @@ impl MultiTable {
         kernel::eval_multi_f64::<true>(&self.inner, self.vrec, x, &mut values[..nv], grads)
     }
 
+    /// Values of the first `NV` variables at `x` in `values` and their
+    /// derivatives along the last axis in `dlast`: the same bits as
+    /// [`MultiTable::eval_grad`]'s `values[v]` and `grads[v * ndim + ndim - 1]`
+    /// (and the same out-of-range mask and errors). For a 3-D
+    /// tensor-product table the contraction over the first two axes is kept
+    /// in `section` and reused while `x[0]`, `x[1]` and the last axis' cell
+    /// stay the same (see [`LastAxisSection`]); other tables are evaluated in
+    /// full at every call. Allocates nothing.
+    ///
+    /// ```
+    /// use hsv_tables::{Axis, LastAxisSection, MultiTable, Scheme, TableOptions};
+    /// let axes = vec![
+    ///     Axis::new("mach", vec![1.0, 2.0, 3.0]).unwrap(),
+    ///     Axis::new("alpha_deg", vec![0.0, 4.0]).unwrap(),
+    ///     Axis::new("delta_e_deg", vec![-10.0, 0.0, 10.0]).unwrap(),
+    /// ];
+    /// let v: Vec<f64> = (0..18).map(|i| (i as f64 * 0.7).sin()).collect();
+    /// let m = MultiTable::new("aero", axes, vec![("dcm".to_string(), v)],
+    ///     TableOptions::scheme(Scheme::TensorHermite)).unwrap();
+    /// let mut sec = LastAxisSection::<1>::default();
+    /// let (mut val, mut d) = ([0.0; 1], [0.0; 1]);
+    /// let (mut full, mut g) = ([0.0; 1], [0.0; 3]);
+    /// for de in [-3.0, -2.5, 4.0] {
+    ///     m.eval_last(&[1.5, 2.0, de], &mut sec, &mut val, &mut d).unwrap();
+    ///     m.eval_grad(&[1.5, 2.0, de], &mut full, &mut g).unwrap();
+    ///     assert_eq!((val[0], d[0]), (full[0], g[2]));
+    /// }
+    /// ```
+    #[inline]
+    pub fn eval_last<const NV: usize>(
+        &self,
+        x: &[f64],
+        section: &mut LastAxisSection<NV>,
+        values: &mut [f64; NV],
+        dlast: &mut [f64; NV],
+    ) -> Result<AxisMask, TableError> {
+        const { assert!(NV <= SECTION_MAX_VARS) };
+        let nd = self.ndim();
+        self.check(x.len(), self.nvars(), None)?;
+        if NV > self.nvars() {
+            return Err(TableError::Length {
+                table: self.inner.name.clone(),
+                what: "section variables",
+                expected: self.nvars(),
+                got: NV,
+            });
+        }
+        let inner = &*self.inner;
+        let sectioned = nd == 3
+            && inner.opts.scheme == crate::Scheme::TensorHermite
+            && !x.iter().any(|v| v.is_nan());
+        if !sectioned {
+            let mut g = [0.0; crate::MAX_DIMS * SECTION_MAX_VARS];
+            let mask = kernel::eval_multi_f64::<true>(
+                inner,
+                self.vrec,
+                x,
+                &mut values[..],
+                &mut g[..NV * nd],
+            )?;
+            for v in 0..NV {
+                dlast[v] = g[v * nd + nd - 1];
+            }
+            return Ok(mask);
+        }
+        // axes in the order of the full kernel, so that the same axis is named
+        // in an out-of-range error
+        let key = [x[0].to_bits(), x[1].to_bits()];
+        let fresh = section.cell == usize::MAX || section.key != key;
+        let fixed = if fresh {
+            Some((
+                kernel::tensor_axis(inner, 0, x[0])?,
+                kernel::tensor_axis(inner, 1, x[1])?,
+            ))
+        } else {
+            None
+        };
+        let (i2, h2, dh2, o2) = kernel::tensor_axis(inner, 2, x[2])?;
+        if fresh || section.cell != i2 {
+            let (a0, a1) = match fixed {
+                Some(f) => f,
+                None => (
+                    kernel::tensor_axis(inner, 0, x[0])?,
+                    kernel::tensor_axis(inner, 1, x[1])?,
+                ),
+            };
+            kernel::section3_build(
+                inner,
+                self.vrec,
+                (a0.0, &a0.1),
+                (a1.0, &a1.1),
+                i2,
+                &mut section.sums[..],
+            );
+            section.key = key;
+            section.cell = i2;
+            section.mask = u8::from(a0.3) | u8::from(a1.3) << 1;
+        }
+        kernel::section3_eval_all(inner, &section.sums, &h2, &dh2, values, dlast);
+        Ok(AxisMask(section.mask | u8::from(o2) << 2))
+    }
+
     /// [`MultiTable::eval`] over any [`Real`] scalar (e.g. a num-dual number).
     #[inline]
     pub fn eval_generic<T: Real>(&self, x: &[T], values: &mut [T]) -> Result<AxisMask, TableError> {
@@ -261,5 +398,68 @@ mod tests {
     #[test]
     fn multi_table_is_send_sync() {
         assert_send_sync::<MultiTable>();
+    }
+
+    /// The section built by the AVX2 instantiation and by the baseline one
+    /// give the same bits (3-D tensor, points inside and outside).
+    #[test]
+    fn section_avx2_and_baseline_give_the_same_bits() {
+        use crate::{Axis, Extrapolate, Scheme, TableOptions};
+        let axes: Vec<Axis> = [4usize, 5, 6]
+            .iter()
+            .enumerate()
+            .map(|(k, &n)| {
+                let p = (0..n).map(|i| i as f64 * (0.7 + 0.1 * k as f64) + 0.03 * (i * i) as f64);
+                Axis::new(&format!("x{k}"), p.collect()).unwrap()
+            })
+            .collect();
+        let total = 4 * 5 * 6;
+        let vars = (0..3)
+            .map(|v| {
+                let vals = (0..total)
+                    .map(|i| ((i * (v + 3)) as f64 * 0.37).sin())
+                    .collect();
+                (format!("v{v}"), vals)
+            })
+            .collect();
+        let opts = TableOptions::scheme(Scheme::TensorHermite)
+            .with_extrapolate_all(Extrapolate::LinearExtrapolate);
+        let m = MultiTable::new("m", axes, vars, opts).unwrap();
+        let copy = |simd: bool| {
+            let i = &m.inner;
+            MultiTable {
+                inner: Arc::new(Inner {
+                    name: i.name.clone(),
+                    axes: i.axes.clone(),
+                    opts: i.opts,
+                    rec: i.rec,
+                    data: i.data.clone(),
+                    start: i.start,
+                    node_stride: i.node_stride,
+                    corner_off: i.corner_off,
+                    simd,
+                }),
+                vrec: m.vrec,
+                vars: m.vars.clone(),
+            }
+        };
+        let (fast, base) = (copy(m.inner.simd), copy(false));
+        let (mut sf, mut sb) = (
+            LastAxisSection::<3>::default(),
+            LastAxisSection::<3>::default(),
+        );
+        let (mut vf, mut df, mut vb, mut db) = ([0.0; 3], [0.0; 3], [0.0; 3], [0.0; 3]);
+        for i in 0..500 {
+            let x = [
+                -0.5 + 0.009 * (i / 7) as f64,
+                -0.3 + 0.011 * (i / 5) as f64,
+                -1.0 + 0.017 * i as f64,
+            ];
+            let mf = fast.eval_last(&x, &mut sf, &mut vf, &mut df).unwrap();
+            let mb = base.eval_last(&x, &mut sb, &mut vb, &mut db).unwrap();
+            assert_eq!(mf, mb);
+            assert_eq!(vf.map(f64::to_bits), vb.map(f64::to_bits));
+            assert_eq!(df.map(f64::to_bits), db.map(f64::to_bits));
+        }
     }
 }

@@ -11,6 +11,7 @@ pub mod full;
 pub mod guess;
 pub mod leg3;
 pub mod problem;
+pub mod table_scale;
 
 use std::path::Path;
 
@@ -196,6 +197,10 @@ pub(crate) fn vehicle_for(cfg: &LegConfig) -> Result<Vehicle, LegError> {
         toml::to_string(&doc).map_err(|e| verr(format!("{name}: {e}")))?
     };
     let one_line = |e: hsv_dynamics::vehicle::VehicleError| e.to_string().replace('\n', " ");
+    let scales = table_scale::TableScales::of(&cfg.vehicle);
+    if !scales.is_identity() {
+        return table_scale::scaled_vehicle(&text, &name, dir.as_deref(), &scales).map_err(verr);
+    }
     match dir {
         None => Vehicle::from_embedded_tables(&text, &name).map_err(|e| verr(one_line(e))),
         Some(d) => Vehicle::from_toml_str_with(&text, &name, &|rel: &str| {
@@ -368,6 +373,8 @@ pub fn setup(cfg: LegConfig, observer: &mut dyn Observer) -> Result<LegSetup, Le
         previous = Some(Box::new(sum));
         x
     };
+    // Q-hold gain schedule (exactly 1.0 at the reference Q_D or without one)
+    let gain_scale = cfg.controls.q_hold_gain_scale(cfg.target.q_target_psf);
     let mut problem = LegProblem::new(
         model,
         cfg.leg,
@@ -382,8 +389,8 @@ pub fn setup(cfg: LegConfig, observer: &mut dyn Observer) -> Result<LegSetup, Le
         [cfg.solver.tol_q_psf, cfg.solver.tol_qdot_psf_s],
     )
     .with_q_hold(
-        deg_to_rad(cfg.controls.q_hold_kp_deg_per_psf),
-        deg_to_rad(cfg.controls.q_hold_kd_deg_per_psf_s),
+        deg_to_rad(cfg.controls.q_hold_kp_deg_per_psf) * gain_scale,
+        deg_to_rad(cfg.controls.q_hold_kd_deg_per_psf_s) * gain_scale,
     );
     problem.alpha_min_rad = cfg.controls.alpha_min_deg.map(deg_to_rad);
     problem.q_final_psf = cfg.target.q_final_psf;

@@ -26,12 +26,16 @@
 //! `previous_leg_mcap`) is solved alone; a leg-1 config alone.
 //!
 //! **Order and warm starts.** The point whose values are nearest the base config's own values
-//! is solved first, from the config's guess (cold): when the base is on the grid it is the
+//! (for a field the base leaves at its default, e.g. `vehicle.cd_scale`, the swept value that
+//! parses to the base config itself) is solved first, from the config's guess (cold): when the base is on the grid it is the
 //! plain leg solve. The others are solved in waves of increasing grid distance from it, each
 //! from the control history (and switch times, parameters) of a neighbour one grid step
 //! closer to the start, per leg of the chain ([`Point::warm_from`]). The points of one wave
 //! are independent and solved in parallel; each depends on its parent only, so the table does
-//! not depend on the thread count. A point whose parent failed is solved cold.
+//! not depend on the thread count. A point whose parent failed is solved cold. A leg whose
+//! warm start fails is solved again from the config's guess: after a step-control failure
+//! always, after the iteration limit when the guess's `q_track_psf` profile exceeds the point's
+//! Q_D (then from that profile capped at Q_D); the cold solve is reported if it converges.
 //!
 //! In the chain, leg 2 of every point is set up with the `[initial_state]` of leg 1's end
 //! state (for its guess, which a warm start replaces) and then starts from that end state
@@ -446,10 +450,43 @@ impl SweepConfig {
             });
         }
         // the start: nearest the base config's own values (the last leg's, else the first's)
+        // a field the base config leaves at its default: the swept value that parses to the
+        // same config as the base (its Debug form) is the base's value
+        let last_table = tables.last().unwrap();
+        let debug_of = |t: &toml::Table| -> Option<String> {
+            let txt = toml::to_string(t).ok()?;
+            LegConfig::parse(&txt, "base")
+                .ok()
+                .map(|c| format!("{c:?}"))
+        };
+        let base_debug = debug_of(last_table);
+        let defaults: Vec<Option<toml::Value>> = s
+            .parameter
+            .iter()
+            .zip(&lists)
+            .map(|(p, list)| {
+                if get(last_table, &p.field).is_some() || get(&tables[0], &p.field).is_some() {
+                    return None;
+                }
+                list.iter()
+                    .find(|v| {
+                        let mut t = last_table.clone();
+                        set(&mut t, &p.field, v).is_ok()
+                            && base_debug.is_some()
+                            && debug_of(&t) == base_debug
+                    })
+                    .cloned()
+            })
+            .collect();
         let base_values: Vec<Option<&toml::Value>> = s
             .parameter
             .iter()
-            .map(|p| get(tables.last().unwrap(), &p.field).or_else(|| get(&tables[0], &p.field)))
+            .zip(&defaults)
+            .map(|(p, d)| {
+                get(last_table, &p.field)
+                    .or_else(|| get(&tables[0], &p.field))
+                    .or(d.as_ref())
+            })
             .collect();
         let start = (0..points.len())
             .min_by(|&a, &b| {
@@ -525,9 +562,11 @@ pub struct LegPoint {
     pub converged: bool,
     /// Accepted iterations of the solve reported.
     pub iterations: usize,
-    /// When the warm-started solve's step control failed and the leg, solved again from the
-    /// config's guess, converged (that solve is reported): the failed attempt's iterations.
-    /// (When the cold solve does not converge either, the warm attempt is reported.)
+    /// When the warm-started solve failed (step control; or the iteration limit, when the
+    /// config guess's Q-tracking profile exceeds the point's Q_D) and the leg, solved again
+    /// from the config's guess (that profile capped at Q_D), converged (that solve is
+    /// reported): the failed attempt's iterations. (When the cold solve does not converge
+    /// either, the warm attempt is reported.)
     pub warm_failed_iterations: Option<usize>,
     /// Propellant used on the leg \[lb\].
     pub propellant_lb: f64,
@@ -643,6 +682,24 @@ fn started_from(cfg: &LegConfig, x: &[f64; 9]) -> Result<LegConfig, String> {
     Ok(c)
 }
 
+/// The guess of `cfg` (for leg 2 of a chain: the `[initial_state]` form of leg 1's end) with
+/// its `guess.q_track_psf` capped at `target.q_target_psf`; `None` when no value exceeds Q_D
+/// (the config's own guess).
+fn capped_guess(cfg: &LegConfig) -> Option<Result<Guess, String>> {
+    let q_d = cfg.target.q_target_psf;
+    let qt = cfg.guess.q_track_psf.as_ref()?;
+    if qt.iter().all(|q| *q <= q_d) {
+        return None;
+    }
+    let mut c = cfg.clone();
+    c.guess.q_track_psf = Some(qt.iter().map(|q| q.min(q_d)).collect());
+    Some(
+        legs::setup(c, &mut ())
+            .map(|s| s.guess)
+            .map_err(|e| e.to_string()),
+    )
+}
+
 /// Solve the chain of one point from `warm` (one guess per leg) or cold.
 fn solve_point(
     pc: &PointConfig,
@@ -672,11 +729,25 @@ fn solve_point(
             Ok(s) => s,
             Err(e) => return (legs_out, Err(e.to_string())),
         };
-        // a warm start whose step control failed: solved again from the config's guess
+        // a warm start whose step control failed: solved again from the config's guess; one
+        // that reached its iteration limit: solved again when the guess's Q-tracking profile
+        // exceeds the point's Q_D, from that profile capped at Q_D (a profile above the limit
+        // starts the leg in violation: leg 1 at 500 psf from the shipped 1000-psf profile
+        // does not converge in 2000 iterations, from the capped one in 463)
         let mut warm_failed = None;
-        if let Some(g) = cold_guess
-            && sum.failure.is_some()
-        {
+        let unsolved = sum.failure.is_some() || !sum.converged;
+        let capped = if cold_guess.is_some() && unsolved {
+            capped_guess(&setup.config)
+        } else {
+            None
+        };
+        let retry = match (cold_guess, capped) {
+            (Some(_), Some(Err(e))) => return (legs_out, Err(e)),
+            (Some(_), Some(Ok(c))) => Some(c),
+            (Some(g), None) if sum.failure.is_some() => Some(g),
+            _ => None,
+        };
+        if let Some(g) = retry {
             setup.guess = g;
             match legs::solve_setup(&setup, &mut ()) {
                 // the cold solve is reported when it converged

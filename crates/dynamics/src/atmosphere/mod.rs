@@ -157,14 +157,56 @@ impl Atmosphere {
         }
     }
     /// Properties and derivatives at geometric altitude `h_ft` \[ft\].
+    ///
+    /// The last evaluation of each thread is remembered (model and altitude bits): a model
+    /// evaluation and the quantities derived from it at the same state (dynamic pressure,
+    /// dQ/dt, the Q-hold loop, costs) ask for the same altitude several times, and the
+    /// repeated calls return the stored state (the same bits: the models are pure functions
+    /// of the altitude).
     #[inline]
     pub fn eval(&self, h_ft: f64) -> AtmosphereState {
+        let key = (self.kind() as u8, h_ft.to_bits());
+        LAST.with(|c| {
+            let (kind, bits, state) = c.get();
+            if (kind, bits) == key {
+                return state;
+            }
+            let state = self.eval_uncached(h_ft);
+            c.set((key.0, key.1, state));
+            state
+        })
+    }
+
+    /// [`Atmosphere::eval`] without the per-thread memory.
+    #[inline]
+    pub fn eval_uncached(&self, h_ft: f64) -> AtmosphereState {
         match self {
             Self::Us76(m) => m.eval(h_ft),
             Self::Table1km(m) => m.eval(h_ft),
             Self::Smooth(m) => m.eval(h_ft),
         }
     }
+}
+
+thread_local! {
+    /// The last `(model kind, altitude bits, state)` of [`Atmosphere::eval`] on this thread
+    /// (kind `u8::MAX`: none yet).
+    static LAST: std::cell::Cell<(u8, u64, AtmosphereState)> = const {
+        std::cell::Cell::new((
+            u8::MAX,
+            0,
+            AtmosphereState {
+                temperature_r: 0.0,
+                pressure_psf: 0.0,
+                density_slug_ft3: 0.0,
+                speed_of_sound_ft_s: 0.0,
+                drho_dh: 0.0,
+                d2rho_dh2: 0.0,
+                da_dh: 0.0,
+                out_of_range: false,
+            },
+        ))
+    };
 }
 
 #[cfg(test)]

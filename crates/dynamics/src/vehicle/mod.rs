@@ -127,6 +127,63 @@ pub struct Aero {
     pub dcmq: [f64; 3],
 }
 
+/// The part of [`Aero`] an elevon trim iteration needs at one deflection: the coefficients
+/// CL, CD, Cm and their partials with respect to delta_e \[1/rad\] (the same bits as the
+/// corresponding fields of [`Aero`]).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct AeroDelta {
+    /// Lift coefficient CL.
+    pub cl: f64,
+    /// Drag coefficient CD.
+    pub cd: f64,
+    /// Pitching-moment coefficient about the MRC.
+    pub cm: f64,
+    /// dCL / d delta_e.
+    pub dcl_de: f64,
+    /// dCD / d delta_e.
+    pub dcd_de: f64,
+    /// dCm / d delta_e.
+    pub dcm_de: f64,
+}
+
+impl AeroDelta {
+    /// The coefficients and delta_e partials of `a`.
+    #[inline]
+    pub fn of(a: &Aero) -> Self {
+        AeroDelta {
+            cl: a.cl,
+            cd: a.cd,
+            cm: a.cm,
+            dcl_de: a.dcl[2],
+            dcd_de: a.dcd[2],
+            dcm_de: a.dcm[2],
+        }
+    }
+
+    /// An [`Aero`] holding these values, the Mach and alpha partials, Cmq and its partials
+    /// zero (what a values-only trim returns).
+    #[inline]
+    pub fn to_aero(&self) -> Aero {
+        Aero {
+            cl: self.cl,
+            cd: self.cd,
+            cm: self.cm,
+            cmq: 0.0,
+            dcl: [0.0, 0.0, self.dcl_de],
+            dcd: [0.0, 0.0, self.dcd_de],
+            dcm: [0.0, 0.0, self.dcm_de],
+            dcmq: [0.0; 3],
+        }
+    }
+}
+
+/// Work shared by the aerodynamic evaluations of one elevon trim (fixed Mach and alpha,
+/// varying delta_e): the elevon-increment table contracted over Mach and alpha on one
+/// delta_e cell ([`hsv_tables::LastAxisSection`]). Start each solve from
+/// `ElevonSection::default()`; a section also checks its coordinates itself.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct ElevonSection(hsv_tables::LastAxisSection<3>);
+
 /// Air-breathing propulsion and partials with respect to (phi, Mach, q_psf).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Propulsion {
@@ -223,6 +280,12 @@ const EMBEDDED_FILES: [(&str, &str); 5] = [
         include_str!("../../../../data/winged-cone/propulsion_isp.csv"),
     ),
 ];
+
+/// The embedded winged cone's table files (`data/winged-cone/`, the default vehicle's data) as
+/// `(file name, text)`: the texts [`Vehicle::winged_cone`] is built from.
+pub fn embedded_table_files() -> &'static [(&'static str, &'static str)] {
+    &EMBEDDED_FILES
+}
 
 impl Vehicle {
     /// Load a vehicle file; table files are resolved relative to its directory.
@@ -523,6 +586,76 @@ impl Vehicle {
             dcd,
             dcm,
             dcmq: basic.dcmq,
+        }
+    }
+
+    /// [`Vehicle::aero_basic`] without the partials and without Cmq (both zero; the 7-state
+    /// model's f needs neither): the same coefficient values, bit for bit, and the same
+    /// out-of-range records (the Cmq table's included).
+    #[inline]
+    pub fn aero_basic_values(&self, mach: f64, alpha: f64, log: &mut OutOfRangeLog) -> Aero {
+        let mut vb = [0.0; 3];
+        self.basic.eval_values(&[mach, alpha], &mut vb, log);
+        self.cmq.log_only(&[mach, alpha], log);
+        Aero {
+            cl: vb[0],
+            cd: vb[1],
+            cm: vb[2],
+            ..Aero::default()
+        }
+    }
+
+    /// The coefficients and their delta_e partials of [`Vehicle::aero_with_basic`] at
+    /// `delta_e` (bit for bit, same out-of-range records), reading only the values of
+    /// `basic`; `section` keeps the elevon table's contraction over Mach and alpha between
+    /// calls at the same (Mach, alpha) (the trim iteration).
+    #[inline]
+    pub fn aero_delta(
+        &self,
+        basic: &Aero,
+        mach: f64,
+        alpha: f64,
+        delta_e: f64,
+        section: &mut ElevonSection,
+        log: &mut OutOfRangeLog,
+    ) -> AeroDelta {
+        let (mut ve, mut de) = ([0.0; 3], [0.0; 3]);
+        self.elevon.eval_last(
+            &[mach, alpha, delta_e],
+            &mut section.0,
+            &mut ve,
+            &mut de,
+            log,
+        );
+        let k = self.elevon_multiplier;
+        AeroDelta {
+            cl: basic.cl + k * ve[0],
+            cd: basic.cd + k * ve[1],
+            cm: basic.cm + k * ve[2],
+            dcl_de: k * de[0],
+            dcd_de: k * de[1],
+            dcm_de: k * de[2],
+        }
+    }
+
+    /// [`Vehicle::propulsion`] without the partials (zero): the same CT and Isp, bit for bit,
+    /// and the same out-of-range records.
+    #[inline]
+    pub fn propulsion_values(
+        &self,
+        phi: f64,
+        mach: f64,
+        q_psf: f64,
+        log: &mut OutOfRangeLog,
+    ) -> Propulsion {
+        let x = [phi, mach, q_psf];
+        let (mut vc, mut vi) = ([0.0; 1], [0.0; 1]);
+        self.ct.eval_values(&x, &mut vc, log);
+        self.isp.eval_values(&x, &mut vi, log);
+        Propulsion {
+            ct_ft2: vc[0],
+            isp_s: vi[0],
+            ..Propulsion::default()
         }
     }
 

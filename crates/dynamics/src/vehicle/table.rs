@@ -2,7 +2,9 @@
 //! units converted (deg <-> rad by the axis-name suffix), the per-axis
 //! extrapolation policy of `vehicle.toml`, and out-of-range logging.
 
-use hsv_tables::{Extrapolate, MultiTable, Scheme, Slopes, Table, TableOptions, TableSet};
+use hsv_tables::{
+    Extrapolate, LastAxisSection, MultiTable, Scheme, Slopes, Table, TableOptions, TableSet,
+};
 
 use super::config::{Check, PolicyName, SchemeName, SlopesName, TableRef};
 use super::error::VehicleError;
@@ -241,10 +243,7 @@ impl VehicleTable {
         log: &mut OutOfRangeLog,
     ) {
         let n = self.ndim;
-        let mut xt = [0.0; MAX_AXES];
-        for i in 0..n {
-            xt[i] = x[i] * self.scale[i];
-        }
+        let xt = self.table_coords(x);
         let nv = self.vars.len();
         let mut g = [0.0; MAX_VARS * MAX_AXES];
         // NaN coordinates are the only error possible here (lengths are fixed by
@@ -266,18 +265,98 @@ impl VehicleTable {
             }
         }
         if any_oor {
-            for (i, &xi) in xt[..n].iter().enumerate() {
-                if xi < self.lo[i] || xi > self.hi[i] {
-                    log.record(
-                        self.key,
-                        self.axis_names[i],
-                        xi,
-                        self.lo[i],
-                        self.hi[i],
-                        self.policy[i],
-                    );
-                }
+            self.log_out_of_range(&xt[..n], log);
+        }
+    }
+
+    /// Record the out-of-range axes of the table coordinates `xt` in `log`.
+    #[cold]
+    fn log_out_of_range(&self, xt: &[f64], log: &mut OutOfRangeLog) {
+        for (i, &xi) in xt.iter().enumerate() {
+            if xi < self.lo[i] || xi > self.hi[i] {
+                log.record(
+                    self.key,
+                    self.axis_names[i],
+                    xi,
+                    self.lo[i],
+                    self.hi[i],
+                    self.policy[i],
+                );
             }
+        }
+    }
+
+    /// The model coordinates `x` converted to the table's.
+    #[inline(always)]
+    fn table_coords(&self, x: &[f64]) -> [f64; MAX_AXES] {
+        let mut xt = [0.0; MAX_AXES];
+        for i in 0..self.ndim {
+            xt[i] = x[i] * self.scale[i];
+        }
+        xt
+    }
+
+    /// [`VehicleTable::eval`] without the gradients: the same values (bit for bit) and the
+    /// same out-of-range records.
+    #[inline]
+    pub(crate) fn eval_values(&self, x: &[f64], val: &mut [f64], log: &mut OutOfRangeLog) {
+        let n = self.ndim;
+        let xt = self.table_coords(x);
+        let nv = self.vars.len();
+        let any_oor = match self.multi.eval(&xt[..n], &mut val[..nv]) {
+            Ok(mask) => mask.any(),
+            Err(_) => {
+                val[..nv].fill(f64::NAN);
+                false
+            }
+        };
+        if any_oor {
+            self.log_out_of_range(&xt[..n], log);
+        }
+    }
+
+    /// The out-of-range records [`VehicleTable::eval`] makes at `x`, without evaluating.
+    #[inline]
+    pub(crate) fn log_only(&self, x: &[f64], log: &mut OutOfRangeLog) {
+        let n = self.ndim;
+        let xt = self.table_coords(x);
+        // a NaN coordinate is an evaluation error, which records nothing
+        if xt[..n].iter().any(|v| v.is_nan()) {
+            return;
+        }
+        if (0..n).any(|i| xt[i] < self.lo[i] || xt[i] > self.hi[i]) {
+            self.log_out_of_range(&xt[..n], log);
+        }
+    }
+
+    /// The `NV` variables' values and derivatives with respect to the LAST model coordinate
+    /// at `x`, as [`VehicleTable::eval`]'s `val[k]` and `grad[k][ndim - 1]` (bit for bit,
+    /// same out-of-range records), with the contraction over the other axes reused from
+    /// `section` while they stay put ([`MultiTable::eval_last`]).
+    #[inline]
+    pub(crate) fn eval_last<const NV: usize>(
+        &self,
+        x: &[f64],
+        section: &mut LastAxisSection<NV>,
+        val: &mut [f64; NV],
+        dlast: &mut [f64; NV],
+        log: &mut OutOfRangeLog,
+    ) {
+        let n = self.ndim;
+        let xt = self.table_coords(x);
+        let any_oor = match self.multi.eval_last(&xt[..n], section, val, dlast) {
+            Ok(mask) => mask.any(),
+            Err(_) => {
+                val.fill(f64::NAN);
+                dlast.fill(f64::NAN);
+                false
+            }
+        };
+        for d in dlast.iter_mut() {
+            *d *= self.scale[n - 1];
+        }
+        if any_oor {
+            self.log_out_of_range(&xt[..n], log);
         }
     }
 }

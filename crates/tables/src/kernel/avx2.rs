@@ -580,3 +580,91 @@ pub(super) unsafe fn eval3_draper<const GRAD: bool, const HINT: bool>(
     }
     super::eval_n_avx2::<f64, 3, 8, 4, 16, 4, GRAD, DRAPER, HINT>(inner, x, grad, hints)
 }
+
+/// The partial sums of the 3-D tensor contraction over axes 0 and 1 (the
+/// stage-0 block folded along axis 1, before the axis-2 fold) of the first
+/// `out.len()` variables (records `vrec` apart) of the cell block at
+/// `base`, with the value weights `h0`, `h1` of axes 0 and 1: the vectors
+/// `u` of [`contract`] (same operations, same order, so the same bits as
+/// the generic `section3_sums`). `out[v] = [u0 lanes, u1 lanes]`.
+#[target_feature(enable = "avx2")]
+#[inline(never)]
+pub(super) unsafe fn section3_sums(
+    inner: &Inner,
+    base: usize,
+    vrec: usize,
+    h0: &[f64; 4],
+    h1: &[f64; 4],
+    out: &mut [[[f64; 4]; 2]],
+) {
+    let data = &inner.data[..];
+    let off = &inner.corner_off;
+    debug_assert!(base + (out.len().max(1) - 1) * vrec + off[7] + 8 <= data.len());
+    let h = [
+        _mm256_broadcast_sd(&h0[0]),
+        _mm256_broadcast_sd(&h0[1]),
+        _mm256_broadcast_sd(&h0[2]),
+        _mm256_broadcast_sd(&h0[3]),
+    ];
+    let (a, _) = lanes(h1);
+    for (v, o) in out.iter_mut().enumerate() {
+        // SAFETY: the record block of a cell lies inside `data` for every
+        // variable of the node records (see `contract`), so every load is in
+        // bounds; `o` holds 8 f64.
+        unsafe {
+            let p = data.as_ptr().add(base + v * vrec);
+            let mut blk: Block = [_mm256_broadcast_sd(&0.0); 4];
+            for cp in 0..4 {
+                let ra = p.add(off[2 * cp]);
+                let rb = p.add(off[2 * cp + 1]);
+                let (a0, a1) = (_mm256_loadu_pd(ra), _mm256_loadu_pd(ra.add(4)));
+                let (b0, b1) = (_mm256_loadu_pd(rb), _mm256_loadu_pd(rb.add(4)));
+                blk[cp] = _mm256_add_pd(
+                    _mm256_add_pd(
+                        _mm256_add_pd(_mm256_mul_pd(a0, h[0]), _mm256_mul_pd(b0, h[1])),
+                        _mm256_mul_pd(a1, h[2]),
+                    ),
+                    _mm256_mul_pd(b1, h[3]),
+                );
+            }
+            let u = fold_a(&blk, a[0], a[1]);
+            _mm256_storeu_pd(o[0].as_mut_ptr(), u[0]);
+            _mm256_storeu_pd(o[1].as_mut_ptr(), u[1]);
+        }
+    }
+}
+
+/// The values and axis-2 derivatives of [`section3_sums`]' partial sums `sums`
+/// at the axis-2 weights `h2` (values) and `dh2` (derivatives): the last fold
+/// of [`contract`] for each variable, `(l0 + l1) + (l2 + l3)` over the lanes
+/// (the generic `section3_eval`, same bits).
+#[target_feature(enable = "avx2")]
+#[inline(never)]
+pub(super) unsafe fn section3_eval(
+    sums: &[[[f64; 4]; 2]],
+    h2: &[f64; 4],
+    dh2: &[f64; 4],
+    values: &mut [f64],
+    dlast: &mut [f64],
+) {
+    let (_, b) = lanes(h2);
+    let (_, db) = lanes(dh2);
+    for ((u, v), d) in sums.iter().zip(values.iter_mut()).zip(dlast.iter_mut()) {
+        // SAFETY: `u` holds two arrays of 4 f64.
+        let (u0, u1) = unsafe {
+            (
+                _mm256_loadu_pd(u[0].as_ptr()),
+                _mm256_loadu_pd(u[1].as_ptr()),
+            )
+        };
+        let pv = mul_add(u0, b[0], u1, b[1]);
+        let pd = mul_add(u0, db[0], u1, db[1]);
+        // [pv0 + pv1, pd0 + pd1, pv2 + pv3, pd2 + pd3], halves added
+        let hh = _mm256_hadd_pd(pv, pd);
+        let sum = _mm_add_pd(_mm256_castpd256_pd128(hh), _mm256_extractf128_pd::<1>(hh));
+        let mut out = [0.0; 2];
+        // SAFETY: `out` holds 2 f64.
+        unsafe { _mm_storeu_pd(out.as_mut_ptr(), sum) };
+        (*v, *d) = (out[0], out[1]);
+    }
+}
