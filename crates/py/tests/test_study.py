@@ -30,7 +30,7 @@ STUDY = DATA / "cases" / "leg2-study.toml"
 SAMPLES = 8
 CHUNK = 3  # chunks 0..3, 3..6, 6..8: uneven on purpose
 # run-specific keys: timings, the executor, the CLI's output paths
-TIMING = {"threads", "nominal_solve_s", "replay_wall_s", "samples_per_s", "executor", "samples_csv", "plots", "worst_mcaps"}
+TIMING = {"threads", "nominal_solve_s", "replay_wall_s", "samples_per_s", "flights_per_s", "executor", "samples_csv", "plots", "worst_mcaps"}
 
 
 def hsv_binary():

@@ -41,7 +41,7 @@ class StudyResult:
             ``nominal_converged``, ``nominal``, ``samples``, ``failed``, ``statistics``,
             ``worst_cases`` (of the first mode), ``modes`` and ``by_mode`` (per mode: ``samples``,
             ``failed``, ``statistics``, ``worst_cases``), ``threads``, ``nominal_solve_s``, ``replay_wall_s``,
-            ``samples_per_s``, plus ``executor`` (not the CLI's output paths ``samples_csv``,
+            ``samples_per_s``, ``flights_per_s`` (samples x modes), plus ``executor`` (not the CLI's output paths ``samples_csv``,
             ``plots``, ``worst_mcaps``: see :meth:`write_csv`).
         statistics: ``summary["statistics"]``: per outcome column, ``mean``, ``sigma``,
             ``min``, ``p1``, ``p5``, ``p50``, ``p95``, ``p99``, ``max`` over the successful
@@ -180,6 +180,7 @@ def study(
         nominal_solve_s=solve_s,
         replay_wall_s=wall,
         samples_per_s=job.samples / wall if wall > 0 else float("inf"),
+        flights_per_s=len(index) / wall if wall > 0 else float("inf"),
         executor=type(ex).__name__,
     )
     return StudyResult(summary, columns, chunks, job.nominal, job.study_text)
