@@ -517,7 +517,7 @@ impl Gains {
 /// mass and the other states are kept. The deviation is then free of the along-track and
 /// cross-track position differences, which do not enter the terminal constraints (Q and dQ/dt)
 /// but whose north-east-down components are far from linear: phase-matched samples of the
-/// 1970 s leg 2 are up to ~80 s apart in time, ~1,000 nmi of a path that passes near the
+/// 1970 s leg 2 are up to ~80 s apart in time, ~200 nmi of a path that passes near the
 /// pole, where the north and east components of the same flight differ by thousands of ft/s.
 /// Same longitude and latitude: `x` is unchanged, bit for bit.
 fn transplant(x: &mut [f64; N], xn: &[f64; N]) {
