@@ -395,12 +395,44 @@ pub struct ControlsSection {
     /// the loop gain's Q^2). Unused without `q_hold_gain_reference_psf`.
     #[serde(default = "default_gain_exponent")]
     pub q_hold_gain_exponent: f64,
-    /// Lowest flown angle of attack \[deg\], penalised below (the inequality
-    /// penalty of Eq V.9 with the gain schedule of `[cost]`, per 0.1 deg).
-    /// Omit for no floor, or give the aero data's lowest alpha (the winged
-    /// cone's is -1 deg) to keep the solution inside the tables.
+    /// Lowest flown angle of attack \[deg\], [-20, 20]: the flown alpha is
+    /// kept at or above it. Omit for no floor, or give the aero data's lowest
+    /// alpha (the winged cone's is -1 deg) to keep the solution inside the
+    /// tables. Enforced as `alpha_floor` says (default: the inequality
+    /// penalty of Eq V.9, per 0.1 deg, which keeps the flown alpha within the
+    /// penalty tolerance `cost.q_excess_tol_psf` x 0.1 deg of the floor).
     #[serde(default)]
     pub alpha_min_deg: Option<f64>,
+    /// How `alpha_min_deg` is enforced: `"penalty"` (default): the inequality
+    /// penalty of Eq V.9 on the flown alpha (`c = (alpha_min - alpha)/0.1
+    /// deg`, the gain schedule of `[cost]`); `"command"`: the alpha command,
+    /// after the Q-hold feedback, is bounded below in the leg's control law,
+    /// `alpha_c,eff = max(alpha_c, alpha_min)` (C1-blended over
+    /// `alpha_floor_blend_deg`), so the flown alpha, which follows it through
+    /// the lag, stays at or above the floor from a start at or above it; no
+    /// penalty. Measured, the command floor converges worse (the saturated
+    /// command opens the Q-hold loop; docs/ROBUSTNESS.md "Why leg 2 stops
+    /// above 1250 psf"); the study replay (`hsv study`) flies the penalty
+    /// form's control law only, so studies need the default.
+    #[serde(default)]
+    pub alpha_floor: AlphaFloorMode,
+    /// Half-width of the C1 blend of the command floor \[deg\], [0, 1]
+    /// (default 0: the hard `max`; see `hsv_cli::legs::problem::alpha_floor_command`).
+    /// The floored command is `>= max(alpha_c, alpha_min)` for any width, and
+    /// exactly `alpha_c` at or above `alpha_min + width`.
+    #[serde(default)]
+    pub alpha_floor_blend_deg: f64,
+}
+
+/// `controls.alpha_floor`: how the angle-of-attack floor is enforced.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AlphaFloorMode {
+    /// A lower bound on the commanded alpha inside the control law.
+    Command,
+    /// The inequality penalty of Eq V.9 on the flown alpha.
+    #[default]
+    Penalty,
 }
 
 fn default_lag() -> f64 {
@@ -440,6 +472,8 @@ impl Default for ControlsSection {
             q_hold_gain_reference_psf: None,
             q_hold_gain_exponent: default_gain_exponent(),
             alpha_min_deg: None,
+            alpha_floor: AlphaFloorMode::Penalty,
+            alpha_floor_blend_deg: 0.0,
         }
     }
 }
@@ -882,6 +916,12 @@ impl LegConfig {
         if let Some(a) = self.controls.alpha_min_deg {
             ck.range("controls.alpha_min_deg", a, -20.0, 20.0)?;
         }
+        ck.range(
+            "controls.alpha_floor_blend_deg",
+            self.controls.alpha_floor_blend_deg,
+            0.0,
+            1.0,
+        )?;
         ck.range(
             "controls.q_hold_kd_deg_per_psf_s",
             self.controls.q_hold_kd_deg_per_psf_s,

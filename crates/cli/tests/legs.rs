@@ -488,3 +488,106 @@ fn q_hold_and_alpha_floor_jacobians_match_finite_differences() {
     assert!(worst7 < 1e-6, "Q-hold row error {worst7:e}");
     assert!(worst < 1e-5, "worst column-scaled error {worst:e}");
 }
+
+/// The command floor of `controls.alpha_min_deg` (`alpha_floor = "command"`): row 7 of
+/// `f_x | f_u` against central differences of `f` at the guess's states where the command
+/// is clamped and where it is free, away from the kink (hard floor and C1 blend).
+#[test]
+fn alpha_command_floor_jacobians_match_finite_differences() {
+    for blend in ["0.0", "0.3"] {
+        let text = std::fs::read_to_string(cases().join("leg2.toml"))
+            .unwrap()
+            .replace(
+                "[start]\nprevious_leg_config = \"leg1.toml\"",
+                "[initial_state]\nradius_ft = 20953000.0\nlongitude_deg = 279.97\nlatitude_deg = 28.87\nv_north_ft_s = 1982.0\nv_east_ft_s = -165.0\nv_down_ft_s = -200.0\nmass_lb = 285500.0\nalpha_deg = 3.8\nphi = 0.5",
+            )
+            .replace("v_target_ft_s = 20000.0", "v_target_ft_s = 6000.0")
+            .replace("intervals = 400", "intervals = 40")
+            .replace(
+                "alpha_min_deg = -1.0",
+                &format!(
+                    "alpha_min_deg = 3.0\nalpha_floor = \"command\"\nalpha_floor_blend_deg = {blend}\n#"
+                ),
+            );
+        let cfg = LegConfig::parse(&text, "leg2-short.toml").unwrap();
+        let mut s = legs::setup(cfg, &mut ()).unwrap();
+        let a_min = s.problem.alpha_min_rad.unwrap();
+        let w = 3.0f64.to_radians() - a_min + blend.parse::<f64>().unwrap().to_radians();
+        let mut g = s.guess.clone();
+        let mut sweep = Sweep::new(&s.problem);
+        let ni = s.problem.n_inequalities();
+        sweep
+            .forward(
+                &s.problem,
+                &mut g.controls,
+                &[],
+                &[],
+                &vec![1.0; ni],
+                Method::Rk4Discrete { max_step: 1.0 },
+                1_000_000,
+            )
+            .unwrap();
+        let (n, m) = (9, 2);
+        let (mut clamped, mut free) = (0, 0);
+        for b in 0..sweep.n_boundaries() {
+            let t = sweep.time(b);
+            let x = sweep.state(b).to_vec();
+            let mut u = vec![0.0; m];
+            g.controls.eval(t, &mut u);
+            // the unfloored command u_alpha + g(x)
+            let floor = s.problem.alpha_min_rad.take();
+            let raw = s.problem.alpha_command(&x, &u);
+            s.problem.alpha_min_rad = floor;
+            let p = &s.problem;
+            let cmd = p.alpha_command(&x, &u);
+            assert!(cmd >= raw.max(a_min), "{cmd} < max({raw}, {a_min})");
+            // away from the kink (the blend band and the difference steps)
+            if (raw - a_min).abs() < w + 2e-3 {
+                continue;
+            }
+            let mut fx = vec![0.0; n * n];
+            let mut fu = vec![0.0; n * m];
+            p.dynamics_jacobians(t, &x, &u, 0, &mut fx, &mut fu);
+            let steps: Vec<f64> = p
+                .scales()
+                .states
+                .iter()
+                .chain(p.scales().controls.iter())
+                .map(|s| 1e-4 * s)
+                .collect();
+            let mut xu = x.clone();
+            xu.extend_from_slice(&u);
+            let mut numeric = vec![0.0; n * (n + m)];
+            hsv_fdcheck::jacobian(
+                &mut |z: &[f64], out: &mut [f64]| p.dynamics(t, &z[..n], &z[n..], 0, out),
+                &xu,
+                &steps,
+                n,
+                &mut numeric,
+            );
+            let mut ra = fx[7 * n..8 * n].to_vec();
+            ra.extend_from_slice(&fu[7 * m..8 * m]);
+            let rn = &numeric[7 * (n + m)..8 * (n + m)];
+            let big = rn.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            let e = ra
+                .iter()
+                .zip(rn)
+                .fold(0.0f64, |a, (x, y)| a.max((x - y).abs()))
+                / big;
+            if raw < a_min {
+                clamped += 1;
+                // clamped: only the lag's -1/T on the flown alpha remains
+                assert_eq!(fu[7 * m + 1], 0.0);
+                for (j, v) in fx[7 * n..8 * n].iter().enumerate() {
+                    assert_eq!(*v, if j == 7 { -1.0 / p.lag_s } else { 0.0 }, "col {j}");
+                }
+            } else {
+                free += 1;
+                assert_eq!(fu[7 * m + 1], 1.0 / p.lag_s);
+            }
+            assert!(e < 1e-6, "blend {blend} t = {t}: row-7 error {e:e}");
+        }
+        eprintln!("blend {blend}: {clamped} clamped and {free} free states checked");
+        assert!(clamped >= 3 && free >= 3, "{clamped} clamped, {free} free");
+    }
+}

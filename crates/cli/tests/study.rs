@@ -411,6 +411,10 @@ fn cli_writes_figures_and_worst_histories_of_both_loops() {
         for c in ["mach", "q_psf", "elevon_deg", "alpha_command_deg"] {
             assert!(h.channel(c).is_some(), "{m}: no {c}");
         }
+        // the flight's own evaluation count (RK4 stages, cutoff search; closed loop: and
+        // the guidance's sensed model error): a few per step of the ~40 s short leg
+        let fe = h.iterations[0].fevals;
+        assert!(fe >= 4 * (h.time_s.len() - 1), "{m}: fevals {fe}");
         assert!(
             m.contains(if k < 2 {
                 "/worst-"
@@ -460,6 +464,14 @@ fn closed_loop_zero_dispersion_is_the_nominal_bit_for_bit() {
     assert_eq!(bits(&xs), bits(w.states()), "trajectory differs");
     assert_eq!(o0, o1);
     assert_eq!(o1, nom.outcome);
+    // the same integration evaluations plus the guidance's two per update
+    assert!(
+        w.fevals() > s0.total_fevals(),
+        "{} {}",
+        w.fevals(),
+        s0.total_fevals()
+    );
+    assert_eq!((w.fevals() - s0.total_fevals()) % 2, 0);
     // through the study: a zero-dispersion study in both modes
     let cfg = study("mode = [\"open_loop\", \"closed_loop\"]");
     let recs = run_study(nom, &cfg.study, 0..3, 2).unwrap();
@@ -684,4 +696,33 @@ fn worked_study_open_and_closed_loop() {
         }
     }
     println!("RMS miss ratio open/closed {:.2}", (so / sc).sqrt());
+}
+
+/// A leg with the command form of the alpha floor is refused by studies (the replay flies the
+/// penalty form's control law), with a message naming the file and the field: before the
+/// solve (`Nominal::solve`) and from a given solution (`Nominal::from_solution`).
+#[test]
+fn a_leg_with_the_command_alpha_floor_is_refused() {
+    let text = short_leg2_text().replace("[controls]\n", "[controls]\nalpha_floor = \"command\"\n");
+    let mut cfg = LegConfig::parse(&text, "leg2-short.toml").unwrap();
+    cfg.dir = cases();
+    let setup = hsv_cli::legs::setup(cfg, &mut ()).unwrap();
+    let e = Nominal::from_solution(
+        &setup.problem,
+        setup.guess.controls.clone(),
+        setup.options.method,
+        false,
+        0.0,
+        "leg2-short.toml".into(),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("leg2-short.toml") && e.contains("controls.alpha_floor"),
+        "{e}"
+    );
+    let mut cfg = LegConfig::parse(&text, "leg2-short.toml").unwrap();
+    cfg.dir = cases();
+    let e = Nominal::solve(cfg).unwrap_err().to_string();
+    assert!(e.contains("controls.alpha_floor"), "{e}");
 }

@@ -180,6 +180,26 @@ fn chained_sweep_starts_leg2_from_each_points_leg1_end() {
     assert!((s1.last.solution.constraints[0]).abs() < 0.1);
     let x0 = &s1.last.solution.states[..9];
     assert_ne!(x0, &s0.last.solution.states[..9]);
+    // the lowest flown alpha: leg 2's is the minimum of state 7 over its grid, the
+    // point's the minimum over both legs (leg 1's from the plain solve at the start point)
+    for (p, s) in [(p0, s0), (p1, s1)] {
+        let a2 = s
+            .last
+            .solution
+            .states
+            .chunks_exact(9)
+            .map(|x| x[7].to_degrees())
+            .fold(f64::INFINITY, f64::min);
+        assert_eq!(p.legs[1].alpha_min_deg, a2);
+        assert_eq!(p.alpha_min_deg, p.legs[0].alpha_min_deg.min(a2));
+    }
+    let a1 = prev
+        .solution
+        .states
+        .chunks_exact(9)
+        .map(|x| x[7].to_degrees())
+        .fold(f64::INFINITY, f64::min);
+    assert_eq!(p0.legs[0].alpha_min_deg, a1);
 }
 
 fn assert_png(p: &Path) {
@@ -215,10 +235,9 @@ fn sweep_command_writes_table_and_plot() {
     let csv = std::fs::read_to_string(v["table_csv"].as_str().unwrap()).unwrap();
     let lines: Vec<&str> = csv.lines().collect();
     assert_eq!(lines.len(), 4);
-    assert!(
-        lines[0]
-            .starts_with("index,target.q_target_psf,converged,propellant_lb,iterations,q_max_psf")
-    );
+    assert!(lines[0].starts_with(
+        "index,target.q_target_psf,converged,propellant_lb,iterations,q_max_psf,alpha_min_deg,"
+    ));
     assert!(lines[2].starts_with("1,1000,true,"), "{}", lines[2]);
     let table: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(v["table_json"].as_str().unwrap()).unwrap())

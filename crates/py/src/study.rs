@@ -8,9 +8,14 @@
 //! into chunks and moves the bytes around:
 //! 1. `_study_prepare`: load the study (path, TOML text or dict), apply the overrides, solve
 //!    (or take) the nominal -> study text, nominal bytes, sample count, threads, worst cases;
-//! 2. `_study_fly` (one task): study text + nominal bytes + index range -> record bytes;
+//! 2. `_study_fly` (one task): study text + nominal bytes + index range -> record bytes (each
+//!    record whole: its mode, the flown figures, the re-solve's figures in mode `reoptimize`;
+//!    [`hsv_cli::study::remote`]);
 //! 3. `_study_assemble`: nominal bytes + record chunks -> the `--json` summary and the
 //!    per-sample columns; `_study_csv` / `_study_write_csv`: the CLI's CSV.
+//!
+//! Every executor, the local one included, goes through the same bytes, so the results are
+//! the CLI's whichever flew the samples.
 //!
 //! Decoded nominals are kept in a small per-process cache keyed by their bytes, so that a
 //! worker rebuilds a nominal once however many tasks of the study it runs.
@@ -23,7 +28,7 @@ use hsv_cli::output::write_atomic;
 use hsv_cli::study::config::StudyConfig;
 use hsv_cli::study::output::{self, DISPERSION_COLUMNS, OUTCOME_COLUMNS, outcome_values};
 use hsv_cli::study::remote::{self, RemoteError};
-use hsv_cli::study::{ModeRecord, Nominal, SampleRecord, StudyError};
+use hsv_cli::study::{ModeRecord, Nominal, StudyError};
 use numpy::{IntoPyArray, PyArray1};
 use pyo3::exceptions::{PyOSError, PyValueError};
 use pyo3::prelude::*;
@@ -68,7 +73,9 @@ fn study_error(e: RemoteError) -> PyErr {
     let text = e.to_string();
     match e {
         RemoteError::Io { .. } => PyOSError::new_err(text),
-        RemoteError::Format { .. } | RemoteError::Mismatch { .. } => PyValueError::new_err(text),
+        RemoteError::Format { .. } | RemoteError::Version { .. } | RemoteError::Mismatch { .. } => {
+            PyValueError::new_err(text)
+        }
         RemoteError::Study(s) => match s {
             StudyError::Config(c) => errors::config_error(c),
             StudyError::Leg(hsv_cli::legs::LegError::Config(c)) => errors::config_error(c),
@@ -208,19 +215,15 @@ pub fn study_fly<'py>(
     Ok(PyBytes::new(py, &out))
 }
 
-fn records_of(py: Python<'_>, chunks: &[Vec<u8>]) -> PyResult<Vec<SampleRecord>> {
-    py.detach(|| remote::decode_chunks(chunks))
-        .map_err(study_error)
-}
-
-/// The records of the chunks tagged with their modes: the study's `[study] mode` list, the
-/// records index-major (sample `i` in each mode in the order listed, as
-/// [`hsv_cli::study::run_samples`] returns them). The re-solve figures of mode `reoptimize`
-/// do not cross the task boundary (their columns are empty).
+/// The records of the chunks, each with its mode and (mode `reoptimize`) the re-solve's
+/// figures, checked against the study's `[study] mode` list: index-major, sample `i` in each
+/// mode in the order listed (as [`hsv_cli::study::run_study`] returns them).
 fn mode_records(py: Python<'_>, study_text: &str, chunks: &[Vec<u8>]) -> PyResult<Vec<ModeRecord>> {
     let cfg = StudyConfig::parse(study_text, "<study>").map_err(errors::config_error)?;
     let modes = cfg.study.mode.modes();
-    let records = records_of(py, chunks)?;
+    let records = py
+        .detach(|| remote::decode_chunks(chunks))
+        .map_err(study_error)?;
     if modes.is_empty() || records.len() % modes.len() != 0 {
         return Err(PyValueError::new_err(format!(
             "study records: {} records for {} modes",
@@ -228,20 +231,25 @@ fn mode_records(py: Python<'_>, study_text: &str, chunks: &[Vec<u8>]) -> PyResul
             modes.len()
         )));
     }
-    Ok(records
-        .into_iter()
-        .enumerate()
-        .map(|(j, record)| ModeRecord {
-            mode: modes[j % modes.len()],
-            record,
-            solve: None,
-        })
-        .collect())
+    for (j, r) in records.iter().enumerate() {
+        let want = modes[j % modes.len()];
+        if r.mode != want {
+            return Err(PyValueError::new_err(format!(
+                "study records: record {j} (sample {}) is of mode {}, the study's mode list \
+                 gives {want} there (chunks of another study?)",
+                r.record.index, r.mode
+            )));
+        }
+    }
+    Ok(records)
 }
 
 /// The summary (`hsv study --json`'s aggregate object, as JSON text) and the per-sample
-/// columns (dict name -> numpy array: `index` int64, `status` str list, the outcome columns
-/// (NaN for a failed sample) and the dispersion columns, float64) of the record chunks.
+/// columns (dict name -> numpy array: `index` int64, `mode` and `status` str lists, the
+/// outcome columns (NaN for a failed sample), the re-solve columns `solve_iterations`,
+/// `solve_converged` (1.0 / 0.0) and `solve_cost_lb` (NaN where the CSV's cells are empty: modes
+/// other than `reoptimize`, failed re-solves) and the dispersion columns, float64) of the record
+/// chunks.
 #[pyfunction]
 #[pyo3(name = "_study_assemble")]
 pub fn study_assemble<'py>(
@@ -254,7 +262,7 @@ pub fn study_assemble<'py>(
     let tagged = mode_records(py, study_text, &chunks)?;
     let n = py.detach(|| nominal_of(nominal)).map_err(study_error)?;
     let summary = output::summarize_modes(&n, &tagged, worst_cases);
-    let records: Vec<SampleRecord> = tagged.iter().map(|r| r.record.clone()).collect();
+    let records: Vec<&hsv_cli::study::SampleRecord> = tagged.iter().map(|r| &r.record).collect();
     let json = serde_json::to_string(&summary)
         .map_err(|e| PyValueError::new_err(format!("study summary: {e}")))?;
     let d = PyDict::new(py);
@@ -280,11 +288,23 @@ pub fn study_assemble<'py>(
     for (name, v) in OUTCOME_COLUMNS.iter().zip(cols) {
         d.set_item(*name, v.into_pyarray(py))?;
     }
-    // the re-solve columns of the CSV (empty there, NaN here: the re-solve figures of mode
-    // `reoptimize` do not cross the task boundary)
-    for name in ["solve_iterations", "solve_converged", "solve_cost_lb"] {
-        d.set_item(name, vec![f64::NAN; records.len()].into_pyarray(py))?;
-    }
+    // the re-solve columns of the CSV (`to_csv_modes`: empty there without a re-solve, NaN
+    // here)
+    let solve = |f: fn(&hsv_cli::study::reoptimize::SolveFigures) -> f64| -> Vec<f64> {
+        tagged
+            .iter()
+            .map(|r| r.solve.as_ref().map_or(f64::NAN, f))
+            .collect()
+    };
+    d.set_item(
+        "solve_iterations",
+        solve(|f| f.iterations as f64).into_pyarray(py),
+    )?;
+    d.set_item(
+        "solve_converged",
+        solve(|f| f64::from(u8::from(f.converged))).into_pyarray(py),
+    )?;
+    d.set_item("solve_cost_lb", solve(|f| f.cost_lb).into_pyarray(py))?;
     for (c, name) in DISPERSION_COLUMNS.iter().enumerate() {
         let v: Vec<f64> = records.iter().map(|r| r.dispersion[c]).collect();
         let a: Bound<'py, PyArray1<f64>> = v.into_pyarray(py);

@@ -282,3 +282,131 @@ def test_ray_instance_gives_the_local_results(local, ray_instance):
     pid = ray.get(ray.remote(lambda: os.getpid()).remote())
     assert pid != os.getpid()
     assert math.isfinite(r.summary["replay_wall_s"])
+
+
+# ---- mode reoptimize: the re-solve's figures cross the task boundary (every executor) ----
+
+REOPT_SAMPLES = 3
+SHORT_LEG2 = (
+    ("[start]\nprevious_leg_config = \"leg1.toml\"",
+     "[initial_state]\nradius_ft = 20953000.0\nlongitude_deg = 279.97\nlatitude_deg = 28.87\n"
+     "v_north_ft_s = 1982.0\nv_east_ft_s = -165.0\nv_down_ft_s = -200.0\nmass_lb = 285500.0\n"
+     "alpha_deg = 3.8\nphi = 0.5"),
+    ("v_target_ft_s = 20000.0", "v_target_ft_s = 6000.0"),
+    ("intervals = 400", "intervals = 40"),
+)
+SOLVE_COLUMNS = ("solve_iterations", "solve_converged", "solve_cost_lb")
+
+
+@pytest.fixture(scope="module")
+def reopt(tmp_path_factory):
+    """A small re-optimization study (the short leg 2 of crates/cli/tests/study.rs: fixed
+    initial state, to 6000 ft/s, 40 intervals; small dispersions; 5 re-solve iterations) in
+    all three modes, run by the CLI (``--json``, its CSV) and by ``hsv.study`` locally:
+    ``(study path, CLI summary, CLI CSV text, local result)``."""
+    exe = hsv_binary()
+    if exe is None:
+        pytest.skip("no hsv binary: set HSV_BIN or run `cargo build --release -p hsv-cli`")
+    d = tmp_path_factory.mktemp("reopt")
+    leg = (DATA / "cases" / "leg2.toml").read_text()
+    for a, b in SHORT_LEG2:
+        assert a in leg
+        leg = leg.replace(a, b)
+    (d / "leg2-short.toml").write_text(leg)
+    p = d / "study.toml"
+    p.write_text(
+        "[study]\nleg_config = \"leg2-short.toml\"\nseed = 11\nsamples = 3\nworst_cases = 1\n"
+        "mode = [\"open_loop\", \"closed_loop\", \"reoptimize\"]\n"
+        "[study.reoptimize]\nmax_iterations = 5\n"
+        "[study.cd]\nsigma_frac = 0.01\n[study.density]\nsigma_frac = 0.005\n"
+        "[study.initial]\nmass_sigma_lb = 100.0\n"
+    )
+    t0 = time.perf_counter()
+    out = d / "cli"
+    run = subprocess.run(
+        [exe, "study", str(p), "-o", str(out), "--json", "--threads", "2"],
+        capture_output=True, text=True, timeout=600,
+    )
+    assert run.returncode == 0, run.stderr
+    t1 = time.perf_counter()
+    summary = json.loads(run.stdout)
+    local = hsv.study(p, threads=2)
+    print(f"reoptimize study: CLI {t1 - t0:.2f} s, hsv.study {time.perf_counter() - t1:.2f} s")
+    return p, summary, Path(summary["samples_csv"]).read_text(), local
+
+
+def assert_cli_reopt(r, summary, text):
+    """``r`` (an hsv.study result) is the CLI's: CSV bytes, every column against the CSV's
+    cells (the re-solve ones included), the aggregate with the re-solve statistics."""
+    assert r.to_csv() == text
+    rows = list(csv.DictReader(io.StringIO(text)))
+    assert list(r.samples) == list(rows[0].keys()) and len(rows) == len(r) == 3 * REOPT_SAMPLES
+    assert r["mode"].tolist() == ["open_loop", "closed_loop", "reoptimize"] * REOPT_SAMPLES
+    for k in SOLVE_COLUMNS:
+        col = r[k]
+        assert col.dtype == np.float64
+        for x, row in zip(col, rows):
+            cell = row[k]
+            if cell == "":
+                assert row["mode"] != "reoptimize" and math.isnan(x), (k, row)
+            else:
+                want = {"true": 1.0, "false": 0.0}.get(cell, None) if k == "solve_converged" else float(cell)
+                assert want is not None and bits([x]) == bits(np.array([want])), (k, cell, x)
+    re = r["mode"] == "reoptimize"
+    assert np.all(r["status"][re] == "ok")
+    # the re-solve columns are real: no NaN in mode reoptimize, at least one iteration each
+    for k in SOLVE_COLUMNS:
+        assert np.all(np.isfinite(r[k][re])), k
+        assert np.all(np.isnan(r[k][~re])), k
+    assert np.all(r["solve_iterations"][re] >= 1)
+    assert set(r["solve_converged"][re].tolist()) <= {0.0, 1.0}
+    assert aggregate(r.summary) == aggregate(summary)
+    by = r.summary["by_mode"]["reoptimize"]
+    assert by["solve_iterations"] == summary["by_mode"]["reoptimize"]["solve_iterations"]
+    assert by["solve_iterations"]["mean"] == float(np.mean(r["solve_iterations"][re]))
+    assert by["solve_converged"] == int(np.sum(r["solve_converged"][re]))
+
+
+def test_reoptimize_local_equals_the_cli(reopt):
+    p, summary, text, local = reopt
+    assert_cli_reopt(local, summary, text)
+    # the re-solved flights differ from the open loop's
+    re = local["mode"] == "reoptimize"
+    ol = local["mode"] == "open_loop"
+    assert np.all(local["miss_tol"][re] < local["miss_tol"][ol])
+
+    # a custom executor (chunks of 1 flown one by one here, as remote tasks) gives the same
+    class OneByOne(executors.Executor):
+        def run(self, job):
+            return [executors.fly(job.study_text, job.nominal, a, b) for a, b in job.chunks(1)]
+
+    r = hsv.study(p, OneByOne(), nominal=local.nominal_bytes)
+    assert_cli_reopt(r, summary, text)
+
+
+def test_reoptimize_through_dask_equals_the_cli(reopt, dask_client):
+    p, summary, text, local = reopt
+    r = hsv.study(p, executors.DaskExecutor(dask_client, chunk_size=2), nominal=local.nominal_bytes)
+    assert_cli_reopt(r, summary, text)
+
+
+def test_reoptimize_through_ray_equals_the_cli(reopt, ray_instance):
+    p, summary, text, local = reopt
+    r = hsv.study(p, executors.RayExecutor(chunk_size=1), nominal=local.nominal_bytes)
+    assert r.summary["executor"] == "RayExecutor"
+    assert_cli_reopt(r, summary, text)
+
+
+def test_records_of_another_wire_version_or_study_are_refused(reopt):
+    p, _summary, _text, local = reopt
+    text = p.read_text()
+    chunk = executors.fly(text, local.nominal_bytes, 0, 1)
+    assert chunk[:8] == b"HSVREC02"
+    with pytest.raises(ValueError, match="version HSVREC01, this build reads HSVREC02"):
+        hsv._hsv._study_csv(text, [b"HSVREC01" + chunk[8:]])
+    with pytest.raises(ValueError, match="records: malformed bytes"):
+        hsv._hsv._study_csv(text, [chunk[:-3]])
+    # the chunk of a study in other modes: the mode list does not match
+    other = text.replace('mode = ["open_loop", "closed_loop", "reoptimize"]', 'mode = ["reoptimize", "open_loop", "closed_loop"]')
+    with pytest.raises(ValueError, match="record 0 \\(sample 0\\) is of mode open_loop"):
+        hsv._hsv._study_csv(other, [chunk])

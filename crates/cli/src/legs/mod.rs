@@ -26,8 +26,9 @@ use hsv_tpbvp::{
     Weighting,
 };
 
-use crate::config::{ConfigError, LegConfig};
+use crate::config::{AlphaFloorMode, ConfigError, LegConfig};
 pub use guess::{Against, GuessError, GuessSchedule, Schedule};
+use problem::AlphaFloor;
 pub use problem::LegProblem;
 
 /// Errors of a leg solve (each one line).
@@ -393,6 +394,12 @@ pub fn setup(cfg: LegConfig, observer: &mut dyn Observer) -> Result<LegSetup, Le
         deg_to_rad(cfg.controls.q_hold_kd_deg_per_psf_s) * gain_scale,
     );
     problem.alpha_min_rad = cfg.controls.alpha_min_deg.map(deg_to_rad);
+    problem.alpha_floor = match cfg.controls.alpha_floor {
+        AlphaFloorMode::Command => AlphaFloor::Command {
+            blend_rad: deg_to_rad(cfg.controls.alpha_floor_blend_deg),
+        },
+        AlphaFloorMode::Penalty => AlphaFloor::Penalty,
+    };
     problem.q_final_psf = cfg.target.q_final_psf;
     if let Some(h) = &cfg.heat {
         problem.heat.model = HeatModel::parse(&h.heat_model).unwrap_or_default();

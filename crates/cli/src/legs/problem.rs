@@ -25,10 +25,11 @@
 //!   the solver's inequality penalty on `c = (Q - Q_D)/1 psf` with its gain
 //!   schedule; leg 2: `L_2 = K_Q (Q - Q_D)^2` (Eq V.107) as running cost;
 //! * both: `K_s (((alpha_c - alpha)/1 deg)^2 + ((u_a,c - u_a)/0.1)^2)` [lb/s]
-//!   (small control smoothing), a penalty on `Phi_a > Phi_max` and,
-//!   when configured, on the flown alpha below the aero data's lowest alpha
-//!   (`controls.alpha_min_deg`, per 0.1 deg); leg 1 also penalises altitude
-//!   below the runway (`h < 0`, per ft).
+//!   (small control smoothing), a penalty on `Phi_a > Phi_max` and, with
+//!   `controls.alpha_min_deg` in the default penalty form, on the flown alpha
+//!   below the aero data's lowest alpha (per 0.1 deg; see "Angle-of-attack
+//!   floor" below); leg 1 also penalises altitude below the runway (`h < 0`,
+//!   per ft).
 //! * with `[heat] heat_flux_limit_btu_ft2_s` (seed IV.B.2): the heat flux
 //!   (`hsv_dynamics::heating`, stagnation or windward) above the limit, as the
 //!   inequality penalty of Eq V.9 on `c = (q/q_lim - 1)/HEAT_PEN_SCALE`
@@ -37,6 +38,28 @@
 //!   the augmented state.
 //! * cutoff `Omega = (V^2 - V_targ^2)/V_targ^2` on the air-relative speed
 //!   (Eqs V.93-V.94; no wind, so air-relative = Earth-relative).
+//!
+//! # Angle-of-attack floor
+//! `controls.alpha_min_deg` (the aero data's lowest alpha) keeps the flown
+//! alpha at or above the floor in one of two ways (`controls.alpha_floor`):
+//! * [`AlphaFloor::Penalty`] (default, shipped): the inequality penalty of
+//!   Eq V.9 on the flown alpha, `c = (alpha_min - alpha)/0.1 deg`, with the
+//!   gain schedule of `[cost]` (the flown alpha may sit up to the penalty
+//!   tolerance below the floor);
+//! * [`AlphaFloor::Command`]: a bound on the *commanded* alpha inside the
+//!   control law, `alpha_c,eff = floor(alpha_c)` ([`alpha_floor_command`])
+//!   with `alpha_c = u_alpha + g(x)` after the Q-hold feedback and
+//!   `floor(a) >= max(a, alpha_min)` (the hard `max` or its C1 blend).
+//!   Through the lag `alpha' = (alpha_c,eff - alpha)/T` the flown alpha then
+//!   never falls below the floor once at or above it (in the ODE; an RK4
+//!   step of `h/T` > 1 can undershoot by a small fraction of the command's
+//!   change within the step), and from
+//!   a start below it rises toward it, `alpha_min - alpha <= (alpha_min -
+//!   alpha(0)) e^(-t/T)`; no penalty. Where the floor acts, `f_x` row 7 and
+//!   `f_u` carry its slope (zero where clamped: the Q-hold loop is then
+//!   open). Measured on the Q_D sweeps it converges worse than the penalty
+//!   (docs/ROBUSTNESS.md "Why leg 2 stops above 1250 psf"), so it is not
+//!   shipped.
 //!
 //! Units: the dynamics crate's (ft, s, slug, rad); costs in lb.
 
@@ -67,6 +90,46 @@ pub const PHI_PEN_SCALE: f64 = 0.01;
 /// \[rad\] (0.1 deg: with the penalty tolerance of 1-2 units alpha stays within
 /// 0.1-0.2 deg of the aero data's lowest alpha).
 pub const ALPHA_PEN_SCALE_RAD: f64 = 0.1 * std::f64::consts::PI / 180.0;
+/// How a leg keeps its flown alpha at or above `alpha_min_rad` (see the
+/// module docs, "Angle-of-attack floor").
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum AlphaFloor {
+    /// The commanded alpha (after the Q-hold feedback) is floored in the
+    /// control law ([`alpha_floor_command`]): `blend_rad` = 0 is the hard
+    /// `max(alpha_c, alpha_min)`, > 0 its C1 blend over
+    /// `[alpha_min - blend, alpha_min + blend]`.
+    Command {
+        /// Half-width of the C1 blend \[rad\] (0: hard clamp).
+        blend_rad: f64,
+    },
+    /// The inequality penalty of Eq V.9 on the flown alpha (per 0.1 deg).
+    Penalty,
+}
+
+/// The floored alpha command and its slope `d floor / d alpha_c` (Eq V.9's
+/// constraint `alpha >= alpha_min` made a property of the control law):
+/// with `x = alpha_c - alpha_min` and blend half-width `w`,
+/// `floor = alpha_c` for `x >= w`, `alpha_min` for `x <= -w`, and
+/// `alpha_min + (x + w)^2 / (4 w)` between (C1, and `>= max(alpha_c,
+/// alpha_min)` everywhere, so the flown alpha stays at or above the floor);
+/// `w = 0`: the hard `max`, slope 1 at and above the floor, 0 below.
+/// Without a floor: the identity.
+#[inline]
+pub fn alpha_floor_command(alpha_c: f64, alpha_min: Option<f64>, blend_rad: f64) -> (f64, f64) {
+    let Some(a_min) = alpha_min else {
+        return (alpha_c, 1.0);
+    };
+    let x = alpha_c - a_min;
+    if x >= blend_rad {
+        (alpha_c, 1.0)
+    } else if x <= -blend_rad {
+        (a_min, 0.0)
+    } else {
+        let s = x + blend_rad;
+        (a_min + s * s / (4.0 * blend_rad), s / (2.0 * blend_rad))
+    }
+}
+
 /// Scale of the heat-flux penalty `c = (q/q_lim - 1)/HEAT_PEN_SCALE` [-]
 /// (0.1 % of the limit per unit: with the penalty tolerance of 2 units the
 /// converged heat flux stays within 0.2 % of the limit).
@@ -142,9 +205,12 @@ pub struct LegProblem {
     /// Reference sizes of the controls `(u_a [-], alpha [rad])` for the
     /// solver's weighting and trust radius.
     pub control_scales: [f64; 2],
-    /// Lowest flown angle of attack \[rad\] (penalised below; `None`: no floor).
-    /// Defaults to none; the configs set the aero data's lowest alpha.
+    /// Lowest flown angle of attack \[rad\] (`None`: no floor), enforced as
+    /// `alpha_floor` says. Defaults to none; the configs set the aero data's
+    /// lowest alpha.
     pub alpha_min_rad: Option<f64>,
+    /// How `alpha_min_rad` is enforced (default: the penalty of Eq V.9).
+    pub alpha_floor: AlphaFloor,
     /// Heat-flux model and optional limit (default: the vehicle's heating
     /// data, stagnation point, no limit).
     pub heat: HeatSetting,
@@ -188,6 +254,7 @@ impl LegProblem {
             q_hold: [0.0; 2],
             control_scales: [0.05, 0.01],
             alpha_min_rad: None,
+            alpha_floor: AlphaFloor::Penalty,
             heat: HeatSetting {
                 heating,
                 model: HeatModel::Stagnation,
@@ -344,14 +411,47 @@ impl LegProblem {
         alpha_c - self.q_hold(x, &f7)
     }
 
-    /// The alpha command `u_alpha + g(x)` \[rad\] at a state and solver control.
+    /// The alpha command the lag follows \[rad\] at a state and solver
+    /// control: `u_alpha + g(x)` through the command floor
+    /// ([`LegProblem::floored_command`]).
     pub fn alpha_command(&self, x: &[f64], u: &[f64]) -> f64 {
         if !self.q_hold_on() {
-            return u[1];
+            return self.floored_command(u[1]).0;
         }
         let (x7, u7) = Self::split(x);
         let f7 = self.model.f(&x7, &u7, &mut self.ctx.borrow_mut());
-        u[1] + self.q_hold(x, &f7)
+        self.floored_command(u[1] + self.q_hold(x, &f7)).0
+    }
+
+    /// The leg's command floor on an alpha command `alpha_c = u_alpha + g(x)`
+    /// \[rad\]: `(alpha_c,eff, d alpha_c,eff / d alpha_c)` by
+    /// [`alpha_floor_command`] with [`AlphaFloor::Command`] and a floor set;
+    /// `(alpha_c, 1)` otherwise (the penalty form, or no floor).
+    #[inline]
+    pub fn floored_command(&self, alpha_c: f64) -> (f64, f64) {
+        match self.alpha_floor {
+            AlphaFloor::Command { blend_rad } => {
+                alpha_floor_command(alpha_c, self.alpha_min_rad, blend_rad)
+            }
+            AlphaFloor::Penalty => (alpha_c, 1.0),
+        }
+    }
+
+    /// The flown-alpha rate of the command lag, `(floor(alpha_c) - alpha)/T`
+    /// [rad/s], and its slope over `alpha_c` [1/s] (zero where the floor
+    /// clamps): row 7 of `f` for the command `alpha_c = u_alpha + g(x)`.
+    /// The one implementation of the leg's alpha control law, for the leg
+    /// problem and the study's replay of it.
+    #[inline]
+    pub fn alpha_lag_rate(&self, alpha_c: f64, alpha: f64) -> (f64, f64) {
+        let (a, d) = self.floored_command(alpha_c);
+        ((a - alpha) / self.lag_s, d / self.lag_s)
+    }
+
+    /// Whether the flown alpha is penalised below the floor (Eq V.9:
+    /// [`AlphaFloor::Penalty`] with a floor set).
+    fn alpha_penalty_on(&self) -> bool {
+        self.alpha_min_rad.is_some() && self.alpha_floor == AlphaFloor::Penalty
     }
 
     fn split(x: &[f64]) -> (State7, Control7) {
@@ -431,7 +531,7 @@ impl Problem for LegProblem {
     }
     fn n_inequalities(&self) -> usize {
         (if self.leg == 1 { 3 } else { 1 })
-            + self.alpha_min_rad.is_some() as usize
+            + self.alpha_penalty_on() as usize
             + self.heat.limit_btu_ft2_s.is_some() as usize
     }
     fn initial_state(&self, _p: &[f64], x0: &mut [f64]) {
@@ -441,20 +541,22 @@ impl Problem for LegProblem {
         let (x7, u7) = Self::split(x);
         let f7 = self.model.f(&x7, &u7, &mut self.ctx.borrow_mut());
         f[..7].copy_from_slice(f7.as_slice());
-        f[7] = (u[1] + self.q_hold(x, &f7) - x[7]) / self.lag_s;
+        f[7] = self.alpha_lag_rate(u[1] + self.q_hold(x, &f7), x[7]).0;
         f[8] = (u[0] - x[8]) / self.lag_s;
     }
     fn dynamics_jacobians(
         &self,
         _t: f64,
         x: &[f64],
-        _u: &[f64],
+        u: &[f64],
         _phase: usize,
         fx: &mut [f64],
         fu: &mut [f64],
     ) {
         let (x7, u7) = Self::split(x);
         let e = self.model.eval(&x7, &u7, &mut self.ctx.borrow_mut());
+        // the command floor's slope (1 where inactive: the products below
+        // are then exactly the unfloored ones; 0 where it clamps)
         for r in 0..7 {
             for c in 0..7 {
                 fx[r * N + c] = e.fx[(r, c)];
@@ -463,14 +565,18 @@ impl Problem for LegProblem {
             fx[r * N + 8] = e.fu[(r, 0)];
         }
         fx[7 * N + 7] = -1.0 / self.lag_s;
-        if self.q_hold_on() {
-            let (_, gx) = self.q_hold_and_grad(x, &e);
+        let d = if self.q_hold_on() {
+            let (g, gx) = self.q_hold_and_grad(x, &e);
+            let d = self.floored_command(u[1] + g).1;
             for (j, gj) in gx.iter().enumerate() {
-                fx[7 * N + j] += gj / self.lag_s;
+                fx[7 * N + j] += d * gj / self.lag_s;
             }
-        }
+            d
+        } else {
+            self.floored_command(u[1]).1
+        };
         fx[8 * N + 8] = -1.0 / self.lag_s;
-        fu[7 * M + 1] = 1.0 / self.lag_s;
+        fu[7 * M + 1] = d / self.lag_s;
         fu[8 * M] = 1.0 / self.lag_s;
     }
     fn running_cost(&self, _t: f64, x: &[f64], u: &[f64], _phase: usize) -> f64 {
@@ -529,7 +635,7 @@ impl Problem for LegProblem {
             c[1] = q - self.q_d_psf;
             c[2] = (self.model.options.planet.r_ref_ft - x[0]) / GROUND_PEN_SCALE_FT;
         }
-        if let Some(a) = self.alpha_min_rad {
+        if let (true, Some(a)) = (self.alpha_penalty_on(), self.alpha_min_rad) {
             let k = if self.leg == 1 { 3 } else { 1 };
             c[k] = (a - x[7]) / ALPHA_PEN_SCALE_RAD;
         }
@@ -553,7 +659,7 @@ impl Problem for LegProblem {
             cx[N..2 * N].copy_from_slice(&qx);
             cx[2 * N] = -1.0 / GROUND_PEN_SCALE_FT;
         }
-        if self.alpha_min_rad.is_some() {
+        if self.alpha_penalty_on() {
             let k = if self.leg == 1 { 3 } else { 1 };
             cx[k * N + 7] = -1.0 / ALPHA_PEN_SCALE_RAD;
         }

@@ -79,8 +79,12 @@
 //! terminal-miss part of the neighboring extremal needs only `Lambda`, `f_u`, `W` and
 //! `I_psipsi`, all of which the sweep already has; it steers the perturbed trajectory back to
 //! the terminal constraints (Q = Q_D, dQ/dt = 0 at the cutoff) and leaves the propellant to the
-//! nominal's first-order optimality (the `I_psiJ` term would move along the constraint
-//! manifold toward lower cost; it is not applied).
+//! nominal's first-order optimality. The `I_psiJ` term is not applied, by design: in the
+//! solver's step (Eqs V.47-V.53) it forms, with `H_u^J`, the cost gradient projected on the
+//! constraints' tangent, `-K W^-1 (H_u^J^T - f_u^T Lambda I_psipsi^-1 I_psiJ)`; from the
+//! nominal's histories that is the same for every sample (the nominal's own projected
+//! gradient, below the solver's optimality tolerance), so it would move even a zero-dispersion
+//! flight and save nothing that depends on the dispersion (that needs the Riccati terms).
 //!
 //! # Near the cutoff
 //! `I_psipsi -> 0` as the matched time-to-go `tau - t_n -> 0`, so `nu` grows like
@@ -577,6 +581,7 @@ pub struct ClosedLoopWork {
     rk: Rk4Work,
     rk2: Rk4Work,
     tau: f64,
+    fevals: usize,
 }
 
 impl Default for ClosedLoopWork {
@@ -593,6 +598,7 @@ impl Default for ClosedLoopWork {
             rk: Rk4Work::new(N),
             rk2: Rk4Work::new(N),
             tau: f64::NAN,
+            fevals: 0,
         }
     }
 }
@@ -607,6 +613,13 @@ impl ClosedLoopWork {
     /// correction, limited; `boundaries x 2`).
     pub fn controls(&self) -> &[f64] {
         &self.us
+    }
+
+    /// Right-hand-side evaluations of the flight flown last: the integration's (RK4 stages,
+    /// cutoff search) and the guidance's (the sensed model error: one true and one model
+    /// evaluation per guidance update).
+    pub fn fevals(&self) -> usize {
+        self.fevals
     }
 }
 
@@ -636,11 +649,14 @@ struct Rhs<'r, 'a> {
     hint: usize,
     nu: [f64; Q],
     u: [f64; M],
+    /// Evaluations so far.
+    fevals: usize,
 }
 
 impl Rhs<'_, '_> {
     #[inline]
     fn eval(&mut self, ctrl: &ControlHistory, t: f64, y: &[f64], out: &mut [f64]) {
+        self.fevals += 1;
         if self.shift == 0.0 {
             ctrl.eval_in_segment(self.seg, t, &mut self.u);
         } else {
@@ -699,6 +715,7 @@ pub fn fly_closed_loop(
         hint: 0,
         nu: [0.0; Q],
         u: [0.0; M],
+        fevals: 0,
     };
     let r_ref = p.model.options.planet.r_ref_ft;
     let mut t = 0.0;
@@ -776,6 +793,7 @@ pub fn fly_closed_loop(
                 p.with_ctx(|c| c.delta_e_prev_rad = d0);
                 let mut fm = [0.0; N];
                 p.dynamics(a, &xt, &uc, 0, &mut fm);
+                rhs.fevals += 1;
                 for i in 0..N {
                     dist[i] = ft[i] - fm[i];
                 }
@@ -867,6 +885,7 @@ pub fn fly_closed_loop(
     }
     // the last step's start time, as the sweep sets tau = t0 + h
     w.tau = tau;
+    w.fevals = rhs.fevals;
     let nb = w.ts.len();
     let xf = w.ys[(nb - 1) * N..nb * N].to_vec();
     let qdot_end = r.qdot_true(&xf);

@@ -1,10 +1,12 @@
 //! Study results: the per-sample CSV and the aggregate statistics.
 //!
-//! Why CSV rather than Parquet for now: a study's table is small (a 10,000-sample leg-2 study is
-//! ~3 MB of text, written in milliseconds), CSV is read by pandas, polars, spreadsheets and
-//! `awk` without a dependency, and the values are written with Rust's shortest round-trip
-//! formatting, so reading them back is bit-exact. The `arrow`/`parquet` crates would add a
-//! large dependency tree to the CLI for no gain at this size; revisit for million-sample studies.
+//! Why CSV rather than Parquet (measured, docs/ROBUSTNESS.md "The per-sample file"): a
+//! 10,000-sample leg-2 study is 4.3 MB of CSV written in 55-86 ms (0.2 % of the study's wall
+//! time; Parquet: 2.0 MB in ~20 ms), read by `pandas.read_csv` in 24 ms bit-exact (the values are
+//! written with Rust's shortest round-trip formatting), and by polars, spreadsheets and `awk`
+//! without a dependency. The `parquet`/`arrow` crates would add 24 crates to the CLI's 129 and
+//! minutes of clean build, and Parquet readers need `pyarrow`, for no gain at this size; revisit
+//! for million-sample studies.
 
 use std::collections::BTreeMap;
 

@@ -3,9 +3,13 @@
 //! indices on other processes or machines without solving the nominal again.
 //!
 //! The task boundary is "study section + nominal bytes + index range -> record bytes"
-//! ([`fly_chunk`]): a task runs [`super::run_samples`] on its range, so every study mode that
-//! `run_samples` dispatches on the [`StudySection`] is carried. Each sample depends on (seed,
-//! index) only, so the concatenated chunks equal the one-process run bit for bit.
+//! ([`fly_chunk`]): a task runs [`super::run_study`] on its range, so every study mode that
+//! `run_study` dispatches on the [`StudySection`] is carried, and each record crosses whole:
+//! its mode, the flown [`SampleRecord`] and the re-solve's [`SolveFigures`] (mode
+//! `reoptimize`: iterations, converged flag, cost, wall time), i.e. the full [`ModeRecord`]
+//! the CLI's CSV and summary are made of ([`super::output::to_csv_modes`],
+//! [`super::output::summarize_modes`]). Each sample depends on (seed, index) only, so the
+//! concatenated chunks equal the one-process run bit for bit.
 //!
 //! # The nominal's bytes ([`encode_nominal`], [`decode_nominal`])
 //! A `Nominal` holds the vehicle model (tables), which has no serial form; what is sent is what
@@ -20,10 +24,18 @@
 //! is refused ([`RemoteError::Mismatch`]) rather than silently giving other numbers.
 //!
 //! # Format
-//! Little-endian, self-describing only by an 8-byte magic (`HSVNOM01`, `HSVREC01`): `u64`
-//! integers, `f64` as their IEEE bits (so NaN and infinities survive, unlike JSON), strings as
-//! a `u64` length and UTF-8 bytes. The bytes are an exchange format between processes of the
-//! same build, not an archive format.
+//! Little-endian, self-describing only by an 8-byte magic whose last two digits are the
+//! format's version (`HSVNOM01`, `HSVREC02`): `u64` integers, `f64` as their IEEE bits (so NaN
+//! and infinities survive, unlike JSON), strings as a `u64` length and UTF-8 bytes. Bytes of
+//! another version (e.g. `HSVREC01`, the records of a build before the re-solve figures were
+//! carried) are refused with [`RemoteError::Version`], never misread. The bytes are an
+//! exchange format between processes of the same build, not an archive format.
+//!
+//! A chunk of records (`HSVREC02`): the record count, then per record: the mode (`u64`, its
+//! position in [`Mode::ALL`]), the sample index, the 13 dispersion constants
+//! ([`DISPERSION_COLUMNS`]), the status (`1`: the 9 outcome figures of [`OUTCOME_COLUMNS`]
+//! follow; `0`: the error text), and the re-solve (`0`: none; `1`: iterations, converged
+//! `0`/`1`, cost \[lb\], wall time \[s\]; mode `reoptimize` only).
 //!
 //! ```no_run
 //! use hsv_cli::study::{config::StudyConfig, remote};
@@ -33,7 +45,8 @@
 //! let nominal2 = remote::decode_nominal(&bytes).unwrap();
 //! let chunk = remote::fly_chunk(&nominal2, &cfg.study, 0..10, 1).unwrap();
 //! let records = remote::decode_records(&chunk).unwrap();
-//! assert_eq!(records, hsv_cli::study::run_samples(&nominal, &cfg.study, 0..10, 0).unwrap());
+//! // (with mode reoptimize, equal but for the re-solves' wall times)
+//! assert_eq!(records, hsv_cli::study::run_study(&nominal, &cfg.study, 0..10, 0).unwrap());
 //! ```
 
 use std::ops::Range;
@@ -43,17 +56,19 @@ use hsv_dynamics::units::{DEG_PER_RAD, slug_to_lbm};
 use hsv_tpbvp::{ControlHistory, Method};
 use thiserror::Error;
 
-use super::config::{StudyConfig, StudySection};
+use super::config::{Mode, StudyConfig, StudySection};
 use super::output::{DISPERSION_COLUMNS, OUTCOME_COLUMNS, outcome_values};
+use super::reoptimize::SolveFigures;
 use super::replay::Outcome;
-use super::{Nominal, SampleRecord, StudyError, run_samples};
+use super::{ModeRecord, Nominal, SampleRecord, StudyError, run_study};
 use crate::config::{InitialState, LegConfig};
 use crate::legs;
 
-/// Magic of a nominal's bytes.
+/// Magic of a nominal's bytes (format version 01).
 pub const NOMINAL_MAGIC: &[u8; 8] = b"HSVNOM01";
-/// Magic of a chunk of sample records.
-pub const RECORDS_MAGIC: &[u8; 8] = b"HSVREC01";
+/// Magic of a chunk of mode records (format version 02: each record with its mode and the
+/// re-solve's figures; version 01 carried the flown records only).
+pub const RECORDS_MAGIC: &[u8; 8] = b"HSVREC02";
 
 /// Errors of the serial forms.
 #[derive(Debug, Error)]
@@ -67,6 +82,19 @@ pub enum RemoteError {
         offset: usize,
         /// What is wrong.
         message: String,
+    },
+    /// The bytes are of another version of the format (same kind, other version digits).
+    #[error(
+        "{what}: wire format version {got}, this build reads {want} \
+         (bytes from another hsv version?)"
+    )]
+    Version {
+        /// `nominal` or `records`.
+        what: &'static str,
+        /// The magic found, e.g. `HSVREC01`.
+        got: String,
+        /// The magic this build reads, e.g. `HSVREC02`.
+        want: &'static str,
     },
     /// Rebuilding the nominal (its leg config, vehicle) or flying samples failed.
     #[error(transparent)]
@@ -237,23 +265,34 @@ fn initial_state_of(x: &[f64; 9]) -> InitialState {
     }
 }
 
-/// One task of a distributed study: fly the samples `indices` of study `s` on `threads`
-/// threads ([`run_samples`]) and encode their records.
+/// One task of a distributed study: fly the samples `indices` of study `s` in each of its
+/// modes on `threads` threads ([`run_study`]) and encode their records (index-major, as
+/// `run_study` returns them).
 pub fn fly_chunk(
     nominal: &Nominal,
     s: &StudySection,
     indices: Range<u64>,
     threads: usize,
 ) -> Result<Vec<u8>, RemoteError> {
-    let records = run_samples(nominal, s, indices, threads)?;
+    let records = run_study(nominal, s, indices, threads)?;
     Ok(encode_records(&records))
 }
 
-/// The bytes of sample records.
-pub fn encode_records(records: &[SampleRecord]) -> Vec<u8> {
+/// Fewest bytes of one encoded record: mode, index, 13 dispersions, status, an empty error
+/// text's length, the re-solve tag.
+const MIN_RECORD_BYTES: usize = 8 * (2 + DISPERSION_COLUMNS.len() + 3);
+
+/// The bytes of mode records (see the module docs for the layout).
+pub fn encode_records(records: &[ModeRecord]) -> Vec<u8> {
     let mut w = Writer(RECORDS_MAGIC.to_vec());
     w.u64(records.len() as u64);
-    for rec in records {
+    for mr in records {
+        let tag = Mode::ALL
+            .iter()
+            .position(|m| *m == mr.mode)
+            .expect("every mode is in Mode::ALL");
+        w.u64(tag as u64);
+        let rec = &mr.record;
         w.u64(rec.index);
         for v in rec.dispersion {
             w.f64(v);
@@ -270,20 +309,44 @@ pub fn encode_records(records: &[SampleRecord]) -> Vec<u8> {
                 w.str(e);
             }
         }
+        match &mr.solve {
+            None => w.u64(0),
+            Some(f) => {
+                // destructured: a field added to the figures does not compile until it is sent
+                let SolveFigures {
+                    iterations,
+                    converged,
+                    cost_lb,
+                    wall_s,
+                } = *f;
+                w.u64(1);
+                w.u64(iterations as u64);
+                w.u64(u64::from(converged));
+                w.f64(cost_lb);
+                w.f64(wall_s);
+            }
+        }
     }
     w.0
 }
 
-/// Sample records from their bytes ([`encode_records`]).
-pub fn decode_records(bytes: &[u8]) -> Result<Vec<SampleRecord>, RemoteError> {
+/// Mode records from their bytes ([`encode_records`]).
+pub fn decode_records(bytes: &[u8]) -> Result<Vec<ModeRecord>, RemoteError> {
     let mut r = Reader::new(bytes, "records", RECORDS_MAGIC)?;
-    let n = r.u64()? as usize;
-    // each record is at least 8 + 13 * 8 + 8 bytes: bound the allocation by the input
-    if n > bytes.len() / 120 {
+    let n = r.u64()?;
+    // bound the allocation by the input
+    if n > (bytes.len() / MIN_RECORD_BYTES) as u64 {
         return Err(r.err(format!("{n} records in {} bytes", bytes.len())));
     }
-    let mut out = Vec::with_capacity(n);
-    for _ in 0..n {
+    let mut out = Vec::with_capacity(n as usize);
+    for k in 0..n {
+        let tag = r.u64()?;
+        let Some(&mode) = Mode::ALL.get(tag as usize) else {
+            return Err(r.err(format!(
+                "record {k}: mode tag {tag} is not below {}",
+                Mode::ALL.len()
+            )));
+        };
         let index = r.u64()?;
         let mut dispersion = [0.0; DISPERSION_COLUMNS.len()];
         for v in &mut dispersion {
@@ -298,12 +361,57 @@ pub fn decode_records(bytes: &[u8]) -> Result<Vec<SampleRecord>, RemoteError> {
                 Ok(outcome_from_values(v))
             }
             0 => Err(r.str()?),
-            t => return Err(r.err(format!("record status {t} is not 0 or 1"))),
+            t => {
+                return Err(r.err(format!(
+                    "record {k} (sample {index}): status {t} is not 0 or 1"
+                )));
+            }
         };
-        out.push(SampleRecord {
-            index,
-            dispersion,
-            outcome,
+        let solve = match r.u64()? {
+            0 => None,
+            1 => {
+                if mode != Mode::Reoptimize {
+                    return Err(r.err(format!(
+                        "record {k} (sample {index}): re-solve figures in mode {mode}, \
+                         only mode reoptimize has them"
+                    )));
+                }
+                let iterations = r.u64()?;
+                let iterations = usize::try_from(iterations).map_err(|_| {
+                    r.err(format!(
+                        "record {k} (sample {index}): {iterations} iterations"
+                    ))
+                })?;
+                let converged = match r.u64()? {
+                    0 => false,
+                    1 => true,
+                    c => {
+                        return Err(r.err(format!(
+                            "record {k} (sample {index}): converged flag {c} is not 0 or 1"
+                        )));
+                    }
+                };
+                Some(SolveFigures {
+                    iterations,
+                    converged,
+                    cost_lb: r.f64()?,
+                    wall_s: r.f64()?,
+                })
+            }
+            t => {
+                return Err(r.err(format!(
+                    "record {k} (sample {index}): re-solve tag {t} is not 0 or 1"
+                )));
+            }
+        };
+        out.push(ModeRecord {
+            mode,
+            record: SampleRecord {
+                index,
+                dispersion,
+                outcome,
+            },
+            solve,
         });
     }
     r.end()?;
@@ -311,7 +419,7 @@ pub fn decode_records(bytes: &[u8]) -> Result<Vec<SampleRecord>, RemoteError> {
 }
 
 /// Decode and concatenate chunks of records (in the order given).
-pub fn decode_chunks<B: AsRef<[u8]>>(chunks: &[B]) -> Result<Vec<SampleRecord>, RemoteError> {
+pub fn decode_chunks<B: AsRef<[u8]>>(chunks: &[B]) -> Result<Vec<ModeRecord>, RemoteError> {
     let mut all = Vec::new();
     for c in chunks {
         all.extend(decode_records(c.as_ref())?);
@@ -362,8 +470,16 @@ struct Reader<'a> {
 }
 
 impl<'a> Reader<'a> {
-    fn new(b: &'a [u8], what: &'static str, magic: &[u8; 8]) -> Result<Self, RemoteError> {
+    fn new(b: &'a [u8], what: &'static str, magic: &'static [u8; 8]) -> Result<Self, RemoteError> {
         let r = Reader { b, at: 0, what };
+        // same kind (first 6 bytes), another version (last 2)
+        if b.len() >= 8 && b[..6] == magic[..6] && b[..8] != magic[..] {
+            return Err(RemoteError::Version {
+                what,
+                got: String::from_utf8_lossy(&b[..8]).into_owned(),
+                want: std::str::from_utf8(magic).unwrap_or("?"),
+            });
+        }
         if b.len() < 8 || &b[..8] != magic {
             return Err(r.err(format!(
                 "does not start with {}",
@@ -451,33 +567,126 @@ mod tests {
         }
     }
 
-    /// A record as bits: (index, dispersion bits, outcome bits or the error).
-    type Bits = (u64, Vec<u64>, Result<Vec<u64>, String>);
+    /// A record in mode `mode` (a re-solve's figures when `solve`).
+    fn mrec(mode: Mode, index: u64, ok: bool, solve: Option<SolveFigures>) -> ModeRecord {
+        ModeRecord {
+            mode,
+            record: rec(index, ok),
+            solve,
+        }
+    }
 
-    fn bits(r: &[SampleRecord]) -> Vec<Bits> {
+    /// A record as bits: (mode, index, dispersion bits, outcome bits or the error, re-solve
+    /// figures as bits (iterations, converged, cost, wall time when `wall`)).
+    type Bits = (
+        &'static str,
+        u64,
+        Vec<u64>,
+        Result<Vec<u64>, String>,
+        Option<Vec<u64>>,
+    );
+
+    fn bits_of(r: &[ModeRecord], wall: bool) -> Vec<Bits> {
         r.iter()
-            .map(|r| {
+            .map(|m| {
+                let r = &m.record;
                 (
+                    m.mode.name(),
                     r.index,
                     r.dispersion.iter().map(|v| v.to_bits()).collect(),
                     r.outcome
                         .as_ref()
                         .map(|o| outcome_values(o).iter().map(|v| v.to_bits()).collect())
                         .map_err(Clone::clone),
+                    m.solve.map(|f| {
+                        let mut v = vec![
+                            f.iterations as u64,
+                            u64::from(f.converged),
+                            f.cost_lb.to_bits(),
+                        ];
+                        if wall {
+                            v.push(f.wall_s.to_bits());
+                        }
+                        v
+                    }),
                 )
             })
             .collect()
     }
 
+    /// Bit for bit, the re-solves' wall times included.
+    fn bits(r: &[ModeRecord]) -> Vec<Bits> {
+        bits_of(r, true)
+    }
+
+    /// Bit for bit but for the re-solves' wall times (two runs of the same study).
+    fn bits_no_wall(r: &[ModeRecord]) -> Vec<Bits> {
+        bits_of(r, false)
+    }
+
+    fn figures(iterations: usize, converged: bool, cost_lb: f64, wall_s: f64) -> SolveFigures {
+        SolveFigures {
+            iterations,
+            converged,
+            cost_lb,
+            wall_s,
+        }
+    }
+
     #[test]
     fn records_round_trip_bit_for_bit() {
-        let recs = vec![rec(0, true), rec(7, false), rec(u64::MAX, true)];
+        let recs = vec![
+            mrec(Mode::OpenLoop, 0, true, None),
+            mrec(Mode::ClosedLoop, 7, false, None),
+            mrec(
+                Mode::Reoptimize,
+                7,
+                true,
+                Some(figures(15, false, 17606.25 + 1e-9, 0.123_456_789)),
+            ),
+            mrec(Mode::Reoptimize, 8, false, None),
+            mrec(
+                Mode::Reoptimize,
+                u64::MAX,
+                true,
+                Some(figures(usize::MAX, true, -0.0, f64::NAN)),
+            ),
+        ];
         let b = encode_records(&recs);
+        assert_eq!(&b[..8], b"HSVREC02");
         let back = decode_records(&b).unwrap();
         assert_eq!(bits(&back), bits(&recs));
-        let split = [encode_records(&recs[..1]), encode_records(&recs[1..])];
+        let split = [encode_records(&recs[..2]), encode_records(&recs[2..])];
         assert_eq!(bits(&decode_chunks(&split).unwrap()), bits(&recs));
         assert!(decode_records(&encode_records(&[])).unwrap().is_empty());
+        // the encoding is a function of the bits alone
+        assert_eq!(encode_records(&back), b);
+    }
+
+    /// A re-solve's record through the task boundary: the figures the CLI's CSV and summary
+    /// show (`to_csv_modes`, `summarize_modes`) are the same from the decoded records.
+    #[test]
+    fn reoptimize_record_round_trip_bit_for_bit() {
+        let f = figures(12, true, 17_338.712_345_678, 1.0 / 3.0);
+        let recs = vec![
+            mrec(Mode::OpenLoop, 3, true, None),
+            mrec(Mode::Reoptimize, 3, true, Some(f)),
+        ];
+        let back = decode_records(&encode_records(&recs)).unwrap();
+        assert_eq!(bits(&back), bits(&recs));
+        let g = back[1].solve.unwrap();
+        assert_eq!(
+            (
+                g.iterations,
+                g.converged,
+                g.cost_lb.to_bits(),
+                g.wall_s.to_bits()
+            ),
+            (12, true, f.cost_lb.to_bits(), f.wall_s.to_bits())
+        );
+        let csv = super::super::output::to_csv_modes(&back);
+        assert_eq!(csv, super::super::output::to_csv_modes(&recs));
+        assert!(csv.contains(",12,true,17338.71234567"), "{csv}");
     }
 
     /// A short leg 2 (fixed initial state, to 6000 ft/s, 40 intervals; as tests/study.rs).
@@ -552,7 +761,7 @@ mod tests {
 
         let cfg = StudyConfig::parse(STUDY, "study.toml").unwrap();
         let s = &cfg.study;
-        let whole = run_samples(&nominal, s, 0..9, 2).unwrap();
+        let whole = run_study(&nominal, s, 0..9, 2).unwrap();
         let chunks = [
             fly_chunk(&back, s, 0..4, 1).unwrap(),
             fly_chunk(&back, s, 4..5, 1).unwrap(),
@@ -560,28 +769,43 @@ mod tests {
         ];
         let remote = decode_chunks(&chunks).unwrap();
         assert_eq!(bits(&remote), bits(&whole));
-        assert!(whole.iter().all(|r| r.outcome.is_ok()));
+        assert!(whole.iter().all(|r| r.record.outcome.is_ok()));
         // the samples differ from each other and from the nominal
         let prop: Vec<f64> = whole
             .iter()
-            .map(|r| r.outcome.as_ref().unwrap().propellant_lb)
+            .map(|r| r.record.outcome.as_ref().unwrap().propellant_lb)
             .collect();
         assert!(prop.windows(2).all(|w| w[0] != w[1]), "{prop:?}");
 
-        // every mode through the same task boundary (index-major records, one per mode)
+        // every mode through the same task boundary (index-major records, one per mode), the
+        // re-solve's figures with them (bit for bit but for their wall times)
         let modes = STUDY.replace(
             "samples = 9",
             "samples = 3\nmode = [\"open_loop\", \"closed_loop\", \"reoptimize\"]\n[study.reoptimize]\nmax_iterations = 3",
         );
         let cfg = StudyConfig::parse(&modes, "study.toml").unwrap();
         let s = &cfg.study;
-        let whole = run_samples(&nominal, s, 0..3, 2).unwrap();
+        let whole = run_study(&nominal, s, 0..3, 2).unwrap();
         assert_eq!(whole.len(), 9);
         let chunks = [
             fly_chunk(&back, s, 0..1, 1).unwrap(),
             fly_chunk(&back, s, 1..3, 2).unwrap(),
         ];
-        assert_eq!(bits(&decode_chunks(&chunks).unwrap()), bits(&whole));
+        let remote = decode_chunks(&chunks).unwrap();
+        assert_eq!(bits_no_wall(&remote), bits_no_wall(&whole));
+        for (k, r) in remote.iter().enumerate() {
+            assert_eq!(r.mode, s.mode.modes()[k % 3]);
+            assert_eq!(r.solve.is_some(), r.mode == Mode::Reoptimize, "{r:?}");
+        }
+        let f = remote[2].solve.unwrap();
+        assert!(
+            f.iterations > 0 && f.cost_lb.is_finite() && f.wall_s > 0.0,
+            "{f:?}"
+        );
+        assert_eq!(
+            super::super::output::to_csv_modes(&remote),
+            super::super::output::to_csv_modes(&whole)
+        );
 
         // tampered: another initial mass, another nominal figure
         let x0_at =
@@ -604,8 +828,12 @@ mod tests {
 
     #[test]
     fn malformed_records_are_typed_errors() {
-        let b = encode_records(&[rec(1, true), rec(2, false)]);
-        for cut in [0, 7, 8, 15, 16, 40, b.len() - 1] {
+        let b = encode_records(&[
+            mrec(Mode::OpenLoop, 1, true, None),
+            mrec(Mode::Reoptimize, 2, false, None),
+            mrec(Mode::Reoptimize, 3, true, Some(figures(4, true, 1.0, 2.0))),
+        ]);
+        for cut in [0, 7, 8, 15, 16, 40, b.len() - 9, b.len() - 1] {
             let e = decode_records(&b[..cut]).unwrap_err();
             assert!(matches!(e, RemoteError::Format { .. }), "{cut}: {e}");
         }
@@ -625,5 +853,61 @@ mod tests {
         ));
         let e = decode_nominal(&b).unwrap_err().to_string();
         assert!(e.contains("nominal") && e.contains("HSVNOM01"), "{e}");
+
+        // bytes of another version of the format: a typed error naming both versions
+        let mut old = b.clone();
+        old[..8].copy_from_slice(b"HSVREC01");
+        let e = decode_records(&old).unwrap_err();
+        assert!(
+            matches!(
+                &e,
+                RemoteError::Version { what: "records", got, want: "HSVREC02" } if got == "HSVREC01"
+            ),
+            "{e}"
+        );
+        assert!(e.to_string().contains("version HSVREC01"), "{e}");
+        let mut nom = NOMINAL_MAGIC.to_vec();
+        nom[7] = b'9';
+        let e = decode_nominal(&nom).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                RemoteError::Version {
+                    what: "nominal",
+                    ..
+                }
+            ),
+            "{e}"
+        );
+
+        // a field out of range names the record and what is wrong
+        let at_mode = 16; // magic, count, then the first record's mode tag
+        let mut bad = b.clone();
+        bad[at_mode] = 3;
+        let e = decode_records(&bad).unwrap_err().to_string();
+        assert!(e.contains("record 0") && e.contains("mode tag 3"), "{e}");
+        // the last record's tail: re-solve tag, iterations, converged, cost, wall
+        let tail = b.len() - 5 * 8;
+        let mut bad = b.clone();
+        bad[tail + 16] = 2;
+        let e = decode_records(&bad).unwrap_err().to_string();
+        assert!(
+            e.contains("record 2 (sample 3)") && e.contains("converged flag 2"),
+            "{e}"
+        );
+        let mut bad = b.clone();
+        bad[tail] = 7;
+        let e = decode_records(&bad).unwrap_err().to_string();
+        assert!(e.contains("re-solve tag 7"), "{e}");
+        // re-solve figures on an open-loop record
+        let e = decode_records(&encode_records(&[mrec(
+            Mode::OpenLoop,
+            1,
+            true,
+            Some(figures(1, true, 0.0, 0.0)),
+        )]))
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("mode open_loop"), "{e}");
     }
 }

@@ -572,6 +572,9 @@ pub struct LegPoint {
     pub propellant_lb: f64,
     /// Largest Q on the leg's grid \[psf\].
     pub q_max_psf: f64,
+    /// Lowest flown angle of attack on the leg's grid \[deg\] (against the leg's
+    /// `controls.alpha_min_deg`: how far the solution leaves the aero data).
+    pub alpha_min_deg: f64,
     /// Leg duration \[s\].
     pub final_time_s: f64,
     /// Wall time of the leg's solves (a failed warm attempt included) \[s\].
@@ -607,6 +610,8 @@ pub struct Point {
     pub propellant_lb: f64,
     /// Largest Q over the legs \[psf\].
     pub q_max_psf: f64,
+    /// Lowest flown angle of attack over the legs \[deg\].
+    pub alpha_min_deg: f64,
     /// Duration of the legs together \[s\].
     pub final_time_s: f64,
     /// Final altitude of the last leg \[ft\].
@@ -767,6 +772,7 @@ fn solve_point(
             warm_failed_iterations: warm_failed.map(|w| w.0),
             propellant_lb: sum.propellant_lb,
             q_max_psf: sum.q_max_psf,
+            alpha_min_deg: flown_alpha_min_deg(&sum.solution),
             final_time_s: sum.final_time_s,
             wall_s: sum.wall_s + warm_failed.map_or(0.0, |w| w.1),
             terminal: sum.terminal.clone(),
@@ -871,6 +877,10 @@ pub fn run(
                             .iter()
                             .map(|l| l.q_max_psf)
                             .fold(f64::NEG_INFINITY, f64::max),
+                        alpha_min_deg: legs_out
+                            .iter()
+                            .map(|l| l.alpha_min_deg)
+                            .fold(f64::INFINITY, f64::min),
                         final_time_s: legs_out.iter().map(|l| l.final_time_s).sum(),
                         altitude_final_ft: named("altitude_ft"),
                         mass_final_lb: named("mass_lb"),
@@ -895,12 +905,23 @@ pub fn run(
     })
 }
 
+/// The lowest flown angle of attack (state 7 of the leg problems) over a solution's grid
+/// \[deg\].
+fn flown_alpha_min_deg(sol: &hsv_tpbvp::Solution) -> f64 {
+    let n = crate::legs::problem::N;
+    sol.states
+        .chunks_exact(n)
+        .map(|x| x[7].to_degrees())
+        .fold(f64::INFINITY, f64::min)
+}
+
 /// Column names of the trade table after the parameter columns, units in the names.
-pub const TABLE_COLUMNS: [&str; 11] = [
+pub const TABLE_COLUMNS: [&str; 12] = [
     "converged",
     "propellant_lb",
     "iterations",
     "q_max_psf",
+    "alpha_min_deg",
     "final_time_s",
     "altitude_final_ft",
     "mass_final_lb",
@@ -943,6 +964,7 @@ pub fn to_csv(cfg: &SweepConfig, points: &[Point]) -> String {
             fmt_f64(p.propellant_lb),
             p.iterations.to_string(),
             fmt_f64(p.q_max_psf),
+            fmt_f64(p.alpha_min_deg),
             fmt_f64(p.final_time_s),
             fmt_f64(p.altitude_final_ft),
             fmt_f64(p.mass_final_lb),

@@ -136,7 +136,7 @@ pub fn sample_history(
             trust: 0.0,
             rejections: 0,
             fevals: if guidance.is_some() {
-                0
+                cl.fevals()
             } else {
                 sweep.total_fevals()
             },

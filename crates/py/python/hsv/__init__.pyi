@@ -272,8 +272,10 @@ def read_mcap(path: _Path) -> Result:
 # ---- robustness studies (hsv._study, hsv.executors over hsv._hsv) ----
 
 class StudyResult:
-    """A study's result: ``samples`` (column -> array, one row per sample: ``index``,
-    ``status``, the outcome and dispersion columns of ``study-samples.csv``), ``summary`` (the
+    """A study's result: ``samples`` (column -> array, one row per sample and mode: ``index``,
+    ``mode``, ``status``, the outcome, re-solve (``solve_iterations``, ``solve_converged``,
+    ``solve_cost_lb``: NaN outside mode ``reoptimize``) and dispersion columns of
+    ``study-samples.csv``), ``summary`` (the
     ``hsv study --json`` object), ``statistics``, ``nominal``, ``worst_cases``,
     ``nominal_bytes`` (the solved nominal, for ``study(nominal=...)``)."""
 

@@ -32,7 +32,11 @@ class StudyResult:
             array: ``"ok"`` or the integration error), the outcome columns
             ``final_time_s, q_miss_psf, qdot_miss_psf_s, miss_tol, q_max_psf, q_min_psf,
             time_outside_5psf_s, propellant_lb, altitude_final_ft`` (float64, NaN for a failed
-            sample) and the dispersion columns ``cl_relative, cl_additive, cd_relative,
+            sample), the re-solve columns of mode ``"reoptimize"`` ``solve_iterations,
+            solve_converged, solve_cost_lb`` (float64: accepted iterations, 1.0 / 0.0 for
+            converged, total cost J [lb]; NaN in the other modes and for a failed re-solve,
+            where the CSV's cells are empty; whichever executor flew the samples) and the
+            dispersion columns ``cl_relative, cl_additive, cd_relative,
             cd_additive, cm_relative, cm_additive, ct_relative, isp_relative,
             density_relative, initial_altitude_error_ft, initial_speed_error_ft_s,
             initial_flight_path_error_deg, initial_mass_error_lb`` (float64: the constant
@@ -40,7 +44,8 @@ class StudyResult:
         summary: the aggregate object of ``hsv study --json``: ``nominal_file``,
             ``nominal_converged``, ``nominal``, ``samples``, ``failed``, ``statistics``,
             ``worst_cases`` (of the first mode), ``modes`` and ``by_mode`` (per mode: ``samples``,
-            ``failed``, ``statistics``, ``worst_cases``), ``threads``, ``nominal_solve_s``, ``replay_wall_s``,
+            ``failed``, ``statistics``, ``worst_cases``; mode ``"reoptimize"`` also
+            ``solve_iterations`` statistics and ``solve_converged`` count), ``threads``, ``nominal_solve_s``, ``replay_wall_s``,
             ``samples_per_s``, ``flights_per_s`` (samples x modes), plus ``executor`` (not the CLI's output paths ``samples_csv``,
             ``plots``, ``worst_mcaps``: see :meth:`write_csv`).
         statistics: ``summary["statistics"]``: per outcome column, ``mean``, ``sigma``,

@@ -4,7 +4,10 @@ The nominal trajectory is solved once, in the calling process; the sample indice
 ``0..samples`` are then split into contiguous chunks and each chunk is one *task*: a call of
 :func:`fly` with the study's TOML text, the nominal as bytes (:attr:`StudyJob.nominal`:
 its leg config, exact initial state, control history and figures) and the index range,
-returning the chunk's records as bytes. A task needs nothing but the installed ``hsv`` wheel
+returning the chunk's records as bytes (each record whole: its mode, the flown figures and, in
+mode ``reoptimize``, the re-solve's iterations, converged flag, cost and wall time; a versioned
+format, bytes of another ``hsv`` version are refused with a ``ValueError``). A task needs
+nothing but the installed ``hsv`` wheel
 (and, for a leg config naming a ``vehicle.file``, that file at the same absolute path); it
 does not solve anything. Every sample depends on (study seed, index) alone, so the study's
 results do not depend on the executor, the chunking or the thread counts: they equal the
