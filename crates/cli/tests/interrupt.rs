@@ -288,6 +288,22 @@ fn ctrl_c_during_leg_2_of_a_leg_3_config_keeps_its_best_iterate() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::copy(cases().join("leg1.toml"), dir.path().join("leg1.toml")).unwrap();
     write_slow_copy(dir.path(), "leg2.toml");
+    // and 26x the RK4 steps per iteration: an unreachable tolerance alone ends at a
+    // round-off-dependent step-control failure (after 4.5 s on one build, 15 s on another);
+    // at ~0.2 s per iteration leg 2 would have to stop within its first ~40 iterations to
+    // end before the SIGINT
+    let leg2 = dir.path().join("leg2.toml");
+    let text: String = std::fs::read_to_string(&leg2)
+        .unwrap()
+        .lines()
+        .map(|l| match l.split('=').next().map(str::trim) {
+            Some("max_step_s") => "max_step_s = 0.1".to_string(),
+            _ => l.to_string(),
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    assert!(text.contains("max_step_s = 0.1"));
+    std::fs::write(&leg2, text).unwrap();
     let leg3 = std::fs::read_to_string(cases().join("leg3.toml")).unwrap();
     assert!(leg3.contains("previous_leg_config = \"leg2.toml\""));
     let cfg = dir.path().join("leg3.toml");

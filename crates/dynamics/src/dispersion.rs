@@ -46,7 +46,7 @@
 use std::cell::{Cell, RefCell};
 
 use crate::vehicle::{
-    Aero, AeroDelta, ElevonSection, Limits, MassProperties, OutOfRangeLog, Propulsion,
+    Aero, AeroCell, AeroDelta, ElevonSection, Limits, MassProperties, OutOfRangeLog, Propulsion,
     PropulsionAlpha, Reference, Rocket,
 };
 use crate::vehicle_model::VehicleModel;
@@ -160,6 +160,29 @@ impl Perturbation {
         self.constant == 0.0 && self.modes.iter().all(|m| m.amplitude == 0.0)
     }
 
+    /// The value of [`Perturbation::eval`] at `x` (the same bits), without the derivative.
+    #[inline(always)]
+    pub fn value(&self, x: f64) -> f64 {
+        if self.modes.is_empty() {
+            return self.constant;
+        }
+        if let Some(g) = &self.grid {
+            let u = (x - g.x0) * g.inv_h;
+            if u >= 0.0 && u < (g.knots.len() - 1) as f64 {
+                let i = u as usize;
+                let t = u - i as f64;
+                let ((y0, m0), (y1, m1)) = (g.knots[i], g.knots[i + 1]);
+                let (t2, t3) = (t * t, t * t * t);
+                let v = (2.0 * t3 - 3.0 * t2 + 1.0) * y0
+                    + (t3 - 2.0 * t2 + t) * g.h * m0
+                    + (3.0 * t2 - 2.0 * t3) * y1
+                    + (t3 - t2) * g.h * m1;
+                return self.constant + v;
+            }
+        }
+        self.constant + self.modes_sum(x).0
+    }
+
     /// Value and derivative at `x`.
     #[inline]
     pub fn eval(&self, x: f64) -> (f64, f64) {
@@ -209,10 +232,12 @@ fn apply_terms([e, de, a, da]: [f64; 4], k: f64, v: &mut f64, d: &mut [f64; 3]) 
 }
 
 /// The Mach terms of the CL, CD and Cm dispersions (`(e, de/dM, a, da/dM)` each) and of the
-/// CT and Isp dispersions (`(e, de/dM)`) at one Mach number (its bits).
+/// CT and Isp dispersions (`(e, de/dM)`) at one Mach number (its bits); without `partials`
+/// the Mach derivatives are not computed (zero).
 #[derive(Debug, Clone, Copy)]
 struct MachTerms {
     mach_bits: u64,
+    partials: bool,
     terms: [[f64; 4]; 3],
     propulsion: [(f64, f64); 2],
 }
@@ -256,24 +281,11 @@ impl<V: VehicleModel> Dispersed<V> {
             mach_terms: RefCell::new(MachTerms {
                 // a NaN's bits: no Mach number asked matches them
                 mach_bits: f64::NAN.to_bits(),
+                partials: false,
                 terms: [[0.0; 4]; 3],
                 propulsion: [(0.0, 0.0); 2],
             }),
         }
-    }
-
-    /// The eight Mach fields: CL, CD, Cm (relative, additive), CT and Isp (relative).
-    fn mach_fields(d: &VehicleDispersion) -> [&Perturbation; 8] {
-        [
-            &d.cl.relative,
-            &d.cl.additive,
-            &d.cd.relative,
-            &d.cd.additive,
-            &d.cm.relative,
-            &d.cm.additive,
-            &d.ct_relative,
-            &d.isp_relative,
-        ]
     }
 
     /// Set the density ratio `k_rho` (true over model density) used by the next evaluations.
@@ -288,17 +300,37 @@ impl<V: VehicleModel> Dispersed<V> {
         self.density_ratio.get()
     }
 
-    /// The Mach terms at `mach` (cached, see `mach_terms`).
+    /// The Mach terms at `mach` (cached, see `mach_terms`), with their Mach derivatives when
+    /// `partials` (the values are the same bits either way).
     #[inline]
-    fn terms_at(&self, mach: f64) -> std::cell::Ref<'_, MachTerms> {
-        if self.mach_terms.borrow().mach_bits != mach.to_bits() {
-            let p = Self::mach_fields(&self.dispersion).map(|f| f.eval(mach));
-            let t = |e: (f64, f64), a: (f64, f64)| [e.0, e.1, a.0, a.1];
-            *self.mach_terms.borrow_mut() = MachTerms {
-                mach_bits: mach.to_bits(),
-                terms: [t(p[0], p[1]), t(p[2], p[3]), t(p[4], p[5])],
-                propulsion: [p[6], p[7]],
-            };
+    fn terms_at(&self, mach: f64, partials: bool) -> std::cell::Ref<'_, MachTerms> {
+        let stale = {
+            let c = self.mach_terms.borrow();
+            c.mach_bits != mach.to_bits() || (partials && !c.partials)
+        };
+        if stale {
+            let d = &self.dispersion;
+            let mut c = self.mach_terms.borrow_mut();
+            c.mach_bits = mach.to_bits();
+            c.partials = partials;
+            if partials {
+                let t = |e: (f64, f64), a: (f64, f64)| [e.0, e.1, a.0, a.1];
+                let v = |p: &Perturbation| p.eval(mach);
+                c.terms = [
+                    t(v(&d.cl.relative), v(&d.cl.additive)),
+                    t(v(&d.cd.relative), v(&d.cd.additive)),
+                    t(v(&d.cm.relative), v(&d.cm.additive)),
+                ];
+                c.propulsion = [v(&d.ct_relative), v(&d.isp_relative)];
+            } else {
+                let v = |p: &Perturbation| p.value(mach);
+                c.terms = [
+                    [v(&d.cl.relative), 0.0, v(&d.cl.additive), 0.0],
+                    [v(&d.cd.relative), 0.0, v(&d.cd.additive), 0.0],
+                    [v(&d.cm.relative), 0.0, v(&d.cm.additive), 0.0],
+                ];
+                c.propulsion = [(v(&d.ct_relative), 0.0), (v(&d.isp_relative), 0.0)];
+            }
         }
         self.mach_terms.borrow()
     }
@@ -308,7 +340,7 @@ impl<V: VehicleModel> Dispersed<V> {
     #[inline]
     fn disperse_delta(&self, mach: f64, mut a: AeroDelta) -> AeroDelta {
         let k = self.density_ratio.get();
-        let c = self.terms_at(mach);
+        let c = self.terms_at(mach, false);
         let one = |[e, _, add, _]: [f64; 4], v: &mut f64, d2: &mut f64| {
             let f = 1.0 + e;
             *d2 *= k * f;
@@ -320,10 +352,28 @@ impl<V: VehicleModel> Dispersed<V> {
         a
     }
 
+    /// [`Dispersed::disperse_delta`] on the cubics of an [`AeroCell`]: `C' = k ((1 + e) C + a)`
+    /// on each polynomial (the constant term takes `a`), so the cubics' values are the
+    /// dispersed coefficients (to rounding); with a zero dispersion and `k = 1` the same bits.
+    #[inline]
+    fn disperse_cell(&self, mach: f64, mut cell: AeroCell) -> AeroCell {
+        let k = self.density_ratio.get();
+        let c = self.terms_at(mach, false);
+        for (p, &[e, _, add, _]) in cell.coef.iter_mut().zip(c.terms.iter()) {
+            let f = 1.0 + e;
+            let kf = k * f;
+            p[0] = k * (f * p[0] + add);
+            p[1] *= kf;
+            p[2] *= kf;
+            p[3] *= kf;
+        }
+        cell
+    }
+
     #[inline]
     fn disperse_aero(&self, mach: f64, mut a: Aero) -> Aero {
         let k = self.density_ratio.get();
-        let c = self.terms_at(mach);
+        let c = self.terms_at(mach, true);
         apply_terms(c.terms[0], k, &mut a.cl, &mut a.dcl);
         apply_terms(c.terms[1], k, &mut a.cd, &mut a.dcd);
         apply_terms(c.terms[2], k, &mut a.cm, &mut a.dcm);
@@ -390,6 +440,17 @@ impl<V: VehicleModel> VehicleModel for Dispersed<V> {
         )
     }
     #[inline]
+    fn aero_cell(
+        &self,
+        mach: f64,
+        alpha: f64,
+        delta_e: f64,
+        section: &mut ElevonSection,
+    ) -> Option<AeroCell> {
+        let c = self.inner.aero_cell(mach, alpha, delta_e, section)?;
+        Some(self.disperse_cell(mach, c))
+    }
+    #[inline]
     /// The inner vehicle's angle-of-attack engine effects, undispersed (the CT dispersion
     /// scales the thrust they act on).
     fn propulsion_alpha(
@@ -403,7 +464,7 @@ impl<V: VehicleModel> VehicleModel for Dispersed<V> {
     fn propulsion(&self, phi: f64, mach: f64, q_psf: f64, log: &mut OutOfRangeLog) -> Propulsion {
         let k = self.density_ratio.get();
         let mut p = self.inner.propulsion(phi, mach, k * q_psf, log);
-        let [(et, det), (ei, dei)] = self.terms_at(mach).propulsion;
+        let [(et, det), (ei, dei)] = self.terms_at(mach, true).propulsion;
         let (ft, fi) = (k * (1.0 + et), 1.0 + ei);
         // d/dQ of CT(phi, M, k Q): chain rule k dCT/dQ
         p.dct = [
@@ -432,7 +493,7 @@ impl<V: VehicleModel> VehicleModel for Dispersed<V> {
     ) -> Propulsion {
         let k = self.density_ratio.get();
         let mut p = self.inner.propulsion_values(phi, mach, k * q_psf, log);
-        let [(et, _), (ei, _)] = self.terms_at(mach).propulsion;
+        let [(et, _), (ei, _)] = self.terms_at(mach, false).propulsion;
         p.ct_ft2 *= k * (1.0 + et);
         p.isp_s *= 1.0 + ei;
         p.dct = [0.0; 3];
@@ -649,6 +710,50 @@ mod tests {
                 (fd - t.eval(x).1).abs() < 1e-8,
                 "{x}: {fd} vs {:?}",
                 t.eval(x)
+            );
+        }
+    }
+
+    /// `Perturbation::value` is `Perturbation::eval`'s value bit for bit (constant, summed,
+    /// tabulated inside and outside the grid).
+    #[test]
+    fn value_is_eval_value_bits() {
+        let summed = field(0.01, 3);
+        let tab = summed.clone().tabulate(0.0, 30.0, 0.1, 10_000);
+        let cst = Perturbation::constant(0.02);
+        for i in 0..4000 {
+            let x = -2.0 + i as f64 * 0.0087;
+            for p in [&summed, &tab, &cst] {
+                assert_eq!(p.value(x).to_bits(), p.eval(x).0.to_bits(), "{x}");
+            }
+        }
+    }
+
+    /// The Mach-term cache: values-only terms (the values path) and terms with partials
+    /// (the Jacobian path) at the same Mach number give the same dispersed values, and the
+    /// partials after a values-only call are complete (checked by finite differences above;
+    /// here: the same Aero whatever the call order).
+    #[test]
+    fn mach_terms_cache_order_is_irrelevant() {
+        let v = dispersed();
+        let w = dispersed();
+        let mut log = OutOfRangeLog::default();
+        for &(mach, alpha, de) in &[(3.0, 0.05, 0.02), (7.5, 0.1, -0.1)] {
+            let b = v.aero_basic_values(mach, alpha, &mut log);
+            let mut sec = ElevonSection::default();
+            let d1 = v.aero_delta(b.as_ref(), mach, alpha, de, &mut sec, &mut log);
+            let a1 = v.aero(mach, alpha, de, &mut log);
+            let p1 = v.propulsion_values(0.7, mach, 900.0, &mut log);
+            let q1 = v.propulsion(0.7, mach, 900.0, &mut log);
+            // the other order on a fresh wrapper
+            let q2 = w.propulsion(0.7, mach, 900.0, &mut log);
+            let p2 = w.propulsion_values(0.7, mach, 900.0, &mut log);
+            let a2 = w.aero(mach, alpha, de, &mut log);
+            let mut sec = ElevonSection::default();
+            let d2 = w.aero_delta(b.as_ref(), mach, alpha, de, &mut sec, &mut log);
+            assert_eq!(
+                format!("{a1:?} {d1:?} {p1:?} {q1:?}"),
+                format!("{a2:?} {d2:?} {p2:?} {q2:?}")
             );
         }
     }

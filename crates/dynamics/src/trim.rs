@@ -16,6 +16,15 @@
 //! same sign at both limits, there is no trim inside the limits and the limit with the smaller
 //! |g| is returned with [`TrimStatus::NoTrim`] (and a zero trim derivative).
 //!
+//! The iterates run on cubics: where the vehicle gives its coefficients on a delta_e cell of
+//! its elevon table as cubic polynomials ([`VehicleModel::aero_cell`]: for the data-driven
+//! vehicle, its total-coefficient table, basic plus elevons, sectioned at (Mach, alpha)), `g`
+//! is folded into one cubic per cell, so a Newton iterate costs a Horner evaluation (about 20
+//! flops) instead of table evaluations, and the basic coefficients are not evaluated at all
+//! (values path); elsewhere (no cubics, delta_e beyond the table, Mach or alpha out of range)
+//! the iterates evaluate [`VehicleModel::aero_delta`]. The cubics equal the tables to rounding
+//! (the solutions agree to ~1e-15 rad, `tests/trim_cubic.rs`).
+//!
 //! The trim derivative of Eq V.141 is, equivalently, the implicit-function derivative
 //! `d delta_e / d z = -(dg/dz) / (dg/d delta_e)` for `z` in (M, alpha, k): the seed's
 //! `C0_i + C1 A1_i + C2 A2_i` over `1 - (C1 B1 + C2 B2)` is this quotient multiplied through by
@@ -31,7 +40,7 @@
 //! chains it with `Cm_T`'s gradient over (phi, M, Q, alpha, mass)). [`trim_elevon`] is
 //! `Cm_T = 0` and computes exactly what it computed before the engine term existed.
 
-use crate::vehicle::{Aero, AeroDelta, ElevonSection, OutOfRangeLog};
+use crate::vehicle::{Aero, AeroCell, AeroDelta, ElevonSection, OutOfRangeLog};
 use crate::vehicle_model::VehicleModel;
 
 /// Convergence tolerance on the moment-coefficient residual |g|.
@@ -68,10 +77,12 @@ pub struct TrimResult {
     /// d delta_e/dM, d delta_e/d alpha, d delta_e/dk (zero when not converged, and with
     /// [`TrimOutput::Values`]).
     pub ddelta: [f64; 3],
-    /// Aerodynamics at the solution (with [`TrimOutput::Values`] only the coefficients and
-    /// their delta_e partials; the Mach and alpha partials, Cmq and its partials zero).
+    /// Aerodynamics at the solution: the coefficients and their delta_e partials as the
+    /// iterates evaluated them (the cell's cubics where available), and with
+    /// [`TrimOutput::Full`] the tables' Mach and alpha partials and Cmq (with
+    /// [`TrimOutput::Values`] those zero).
     pub aero: Aero,
-    /// Aerodynamic evaluations used.
+    /// Residual evaluations used (iterates).
     pub evaluations: u32,
     /// Outcome.
     pub status: TrimStatus,
@@ -92,6 +103,140 @@ pub enum TrimOutput {
 #[inline]
 fn moment(a: &AeroDelta, k: f64, s: f64, c: f64) -> f64 {
     a.cm + k * (a.cd * s + a.cl * c)
+}
+
+/// The evaluations of one trim solve at fixed (Mach, alpha): the moment residual
+/// `g(delta_e)` and its slope `dg/d delta_e`. Where the vehicle gives the coefficients of the
+/// delta_e cell as cubics ([`VehicleModel::aero_cell`]), `g` is folded into ONE cubic per
+/// cell (`G_j = Cm_j + k (CD_j sin(alpha) + CL_j cos(alpha))`, plus `Cm_T` in `G_0`), so an
+/// iterate is a Horner evaluation of it and of its derivative; the cell is fetched again
+/// when an iterate leaves it. Elsewhere (no cubics, delta_e beyond the table, Mach or alpha
+/// out of range) each iterate evaluates [`VehicleModel::aero_delta`].
+struct Iterates<'a, V: ?Sized> {
+    vehicle: &'a V,
+    /// [`VehicleModel::aero_basic`] (`full`) or [`VehicleModel::aero_basic_values`] at
+    /// (Mach, alpha), once asked (the outer `None`: not yet).
+    basic: Option<Option<Aero>>,
+    full: bool,
+    mach: f64,
+    alpha: f64,
+    k: f64,
+    s: f64,
+    c: f64,
+    cm_engine: f64,
+    section: ElevonSection,
+    /// The current cell and its folded cubic `G`.
+    cell: Option<(AeroCell, [f64; 4])>,
+    /// Residual evaluations so far.
+    evals: u32,
+}
+
+impl<V: VehicleModel + ?Sized> Iterates<'_, V> {
+    /// The basic part (evaluated on the first call; its out-of-range records in `log`).
+    #[inline]
+    fn basic(&mut self, log: &mut OutOfRangeLog) -> Option<Aero> {
+        if self.basic.is_none() {
+            let (v, m, a) = (self.vehicle, self.mach, self.alpha);
+            self.basic = Some(if self.full {
+                v.aero_basic(m, a, log)
+            } else {
+                v.aero_basic_values(m, a, log)
+            });
+        }
+        self.basic.flatten()
+    }
+
+    /// The table coordinate of `d` on its cell, fetching and folding the cell when `d` is
+    /// not on the current one; `None` where the vehicle has no cubic at `d`.
+    #[inline]
+    fn locate(&mut self, d: f64) -> Option<f64> {
+        if let Some((q, _)) = &self.cell
+            && let Some(x) = q.coordinate(d)
+        {
+            return Some(x);
+        }
+        let q = self
+            .vehicle
+            .aero_cell(self.mach, self.alpha, d, &mut self.section)?;
+        let x = q.coordinate(d)?;
+        let [l, dr, m] = &q.coef;
+        let (k, s, c) = (self.k, self.s, self.c);
+        let mut g: [f64; 4] = std::array::from_fn(|j| m[j] + k * (dr[j] * s + l[j] * c));
+        if self.cm_engine != 0.0 {
+            g[0] += self.cm_engine;
+        }
+        self.cell = Some((q, g));
+        Some(x)
+    }
+
+    /// `(g, dg/d delta_e)` at `d` (one evaluation; out-of-range records in `log`).
+    #[inline]
+    fn residual(&mut self, d: f64, log: &mut OutOfRangeLog) -> (f64, f64) {
+        self.evals += 1;
+        if let Some(x) = self.locate(d)
+            && let Some((q, g)) = &self.cell
+        {
+            let t = (x - q.lo) * q.inv_h;
+            let v = g[0] + t * (g[1] + t * (g[2] + t * g[3]));
+            let dv = (g[1] + t * (2.0 * g[2] + t * (3.0 * g[3]))) * (q.inv_h * q.scale);
+            return (v, dv);
+        }
+        let b = self.basic(log);
+        let a =
+            self.vehicle
+                .aero_delta(b.as_ref(), self.mach, self.alpha, d, &mut self.section, log);
+        let (k, s, c) = (self.k, self.s, self.c);
+        let g = moment(&a, k, s, c);
+        (
+            if self.cm_engine != 0.0 {
+                g + self.cm_engine
+            } else {
+                g
+            },
+            a.dcm_de + k * (a.dcd_de * s + a.dcl_de * c),
+        )
+    }
+
+    /// The coefficients and delta_e partials at `d` as the iterates see them (the cell's
+    /// cubics, or the tables; not counted, the evaluation itself records nothing).
+    fn aero(&mut self, d: f64, log: &mut OutOfRangeLog) -> AeroDelta {
+        if let Some(x) = self.locate(d)
+            && let Some((q, _)) = &self.cell
+        {
+            return q.eval(x);
+        }
+        let b = self.basic(log);
+        let mut scratch = OutOfRangeLog::new();
+        self.vehicle.aero_delta(
+            b.as_ref(),
+            self.mach,
+            self.alpha,
+            d,
+            &mut self.section,
+            &mut scratch,
+        )
+    }
+
+    /// The aerodynamics returned at the solution `d` with coefficients `a`: with `full` the
+    /// tables' complete partials (their Mach and alpha partials, Cmq), carrying the values and
+    /// delta_e partials of `a`, so that [`TrimOutput::Full`] and [`TrimOutput::Values`] return
+    /// the same values bit for bit; otherwise `a` alone.
+    fn finish(&self, d: f64, a: &AeroDelta, full: bool) -> Aero {
+        if !full {
+            return a.to_aero();
+        }
+        let mut scratch = OutOfRangeLog::new();
+        let mut f = self.vehicle.aero_with_basic(
+            self.basic.flatten().as_ref(),
+            self.mach,
+            self.alpha,
+            d,
+            &mut scratch,
+        );
+        (f.cl, f.cd, f.cm) = (a.cl, a.cd, a.cm);
+        (f.dcl[2], f.dcd[2], f.dcm[2]) = (a.dcl_de, a.dcd_de, a.dcm_de);
+        f
+    }
 }
 
 /// Solve the elevon trim at Mach `mach`, angle of attack `alpha` \[rad\] and `k = x_cg / c`,
@@ -175,36 +320,29 @@ pub(crate) fn trim_elevon_sc<V: VehicleModel + ?Sized>(
     output: TrimOutput,
     log: &mut OutOfRangeLog,
 ) -> TrimResult {
-    let moment = |a: &AeroDelta, k: f64, s: f64, c: f64| {
-        let g = moment(a, k, s, c);
-        if cm_engine != 0.0 { g + cm_engine } else { g }
-    };
     let lim = vehicle.limits();
     let (lo, hi) = (lim.delta_e_min_rad, lim.delta_e_max_rad);
-    let mut evals = 0u32;
     // the basic coefficients do not depend on delta_e: evaluated once per
     // solve, only the elevon increments per iterate (same values)
     let full = output == TrimOutput::Full;
-    let basic = if full {
-        vehicle.aero_basic(mach, alpha, log)
-    } else {
-        vehicle.aero_basic_values(mach, alpha, log)
+    // Full needs the basic part's partials at the solution: evaluated first, as before;
+    // Values evaluates it only if an iterate falls back on the tables
+    let basic = full.then(|| vehicle.aero_basic(mach, alpha, log));
+    let mut it = Iterates {
+        vehicle,
+        basic,
+        full,
+        mach,
+        alpha,
+        k,
+        s,
+        c,
+        cm_engine,
+        section: ElevonSection::default(),
+        cell: None,
+        evals: 0,
     };
-    let mut section = ElevonSection::default();
-    let mut eval = |d: f64, log: &mut OutOfRangeLog| {
-        evals += 1;
-        let a = vehicle.aero_delta(basic.as_ref(), mach, alpha, d, &mut section, log);
-        (moment(&a, k, s, c), a)
-    };
-    // the complete aerodynamics at the solution `d` (Full), or the iterate's values
-    let finish = |d: f64, a: &AeroDelta| -> Aero {
-        if full {
-            let mut scratch = OutOfRangeLog::new();
-            vehicle.aero_with_basic(basic.as_ref(), mach, alpha, d, &mut scratch)
-        } else {
-            a.to_aero()
-        }
-    };
+    let mut eval = |d: f64, log: &mut OutOfRangeLog| it.residual(d, log);
     let one_deg = 1.0f64.to_radians();
     let mut d0 = warm.clamp(lo, hi);
     let (mut g0, mut a0) = eval(d0, log);
@@ -214,9 +352,8 @@ pub(crate) fn trim_elevon_sc<V: VehicleModel + ?Sized>(
     // a warm start one or two steps); the secant and bracketing below are
     // the fallback when it stalls, leaves the limits or diverges.
     if g0.abs() > TRIM_TOL {
-        let (mut d, mut g, mut a) = (d0, g0, a0);
+        let (mut d, mut g, mut gd) = (d0, g0, a0);
         for _ in 0..MAX_NEWTON {
-            let gd = a.dcm_de + k * (a.dcd_de * s + a.dcl_de * c);
             if !(gd.is_finite() && gd != 0.0) {
                 break;
             }
@@ -235,7 +372,7 @@ pub(crate) fn trim_elevon_sc<V: VehicleModel + ?Sized>(
             if gn.abs() <= NEWTON_TARGET || gn.abs() >= g.abs() {
                 break;
             }
-            (d, g, a) = (dn, gn, an);
+            (d, g, gd) = (dn, gn, an);
         }
     }
     if best.1.abs() > TRIM_TOL {
@@ -281,19 +418,20 @@ pub(crate) fn trim_elevon_sc<V: VehicleModel + ?Sized>(
         let (gl, al) = eval(lo, log);
         let (gh, ah) = eval(hi, log);
         if gl.signum() == gh.signum() {
-            let (d, g, a) = if gl.abs() < gh.abs() {
-                (lo, gl, al)
+            let (d, g) = if gl.abs() < gh.abs() {
+                (lo, gl)
             } else {
-                (hi, gh, ah)
+                (hi, gh)
             };
+            let a = it.aero(d, log);
             let g_delta = a.dcm_de + k * (a.dcd_de * s + a.dcl_de * c);
             return TrimResult {
                 delta_e_rad: d,
                 residual: g,
                 g_delta,
                 ddelta: [0.0; 3],
-                aero: finish(d, &a),
-                evaluations: evals,
+                aero: it.finish(d, &a, full),
+                evaluations: it.evals,
                 status: TrimStatus::NoTrim {
                     g_at_min: gl,
                     g_at_max: gh,
@@ -334,9 +472,10 @@ pub(crate) fn trim_elevon_sc<V: VehicleModel + ?Sized>(
             }
         }
     }
-    let (d, g, p) = best;
+    let (d, g, _) = best;
+    let p = it.aero(d, log);
     let g_delta = p.dcm_de + k * (p.dcd_de * s + p.dcl_de * c);
-    let a = finish(d, &p);
+    let a = it.finish(d, &p, full);
     let ddelta = if full {
         let g_m = a.dcm[0] + k * (a.dcd[0] * s + a.dcl[0] * c);
         let g_a = a.dcm[1] + k * (a.dcd[1] * s + a.cd * c + a.dcl[1] * c - a.cl * s);
@@ -351,7 +490,7 @@ pub(crate) fn trim_elevon_sc<V: VehicleModel + ?Sized>(
         g_delta,
         ddelta,
         aero: a,
-        evaluations: evals,
+        evaluations: it.evals,
         status: TrimStatus::Converged,
     }
 }

@@ -6,7 +6,7 @@
 
 use crate::units::RAD_PER_DEG;
 use crate::vehicle::{
-    Aero, AeroDelta, ElevonSection, Limits, MassProperties, OutOfRangeLog, Propulsion,
+    Aero, AeroCell, AeroDelta, ElevonSection, Limits, MassProperties, OutOfRangeLog, Propulsion,
     PropulsionAlpha, Reference, Rocket, Vehicle,
 };
 
@@ -64,6 +64,26 @@ pub trait VehicleModel {
     ) -> AeroDelta {
         let _ = section;
         AeroDelta::of(&self.aero_with_basic(basic, mach, alpha, delta_e, log))
+    }
+    /// The coefficients of [`VehicleModel::aero_delta`] (basic plus elevons) at fixed
+    /// (Mach, alpha) on a delta_e interval holding `delta_e`, as cubics in delta_e
+    /// ([`AeroCell`]), for an elevon trim's iterates (which then need neither
+    /// [`VehicleModel::aero_basic_values`] nor [`VehicleModel::aero_delta`]); `section` is
+    /// shared with [`VehicleModel::aero_delta`]. `None` (the default) when the vehicle has no
+    /// such form at this point: the trim then calls [`VehicleModel::aero_delta`]. Must record
+    /// nothing in an out-of-range log, and return `None` where
+    /// [`VehicleModel::aero_basic_values`] or [`VehicleModel::aero_delta`] would record. A
+    /// wrapper must forward it (transforming the coefficients as it transforms
+    /// [`VehicleModel::aero_delta`]).
+    fn aero_cell(
+        &self,
+        mach: f64,
+        alpha: f64,
+        delta_e: f64,
+        section: &mut ElevonSection,
+    ) -> Option<AeroCell> {
+        let _ = (mach, alpha, delta_e, section);
+        None
     }
     /// Air-breathing CT [ft^2] and Isp \[s\] with partials with respect to (phi, Mach, q_psf).
     fn propulsion(&self, phi: f64, mach: f64, q_psf: f64, log: &mut OutOfRangeLog) -> Propulsion;
@@ -155,6 +175,16 @@ impl VehicleModel for Vehicle {
         }
     }
     #[inline]
+    fn aero_cell(
+        &self,
+        mach: f64,
+        alpha: f64,
+        delta_e: f64,
+        section: &mut ElevonSection,
+    ) -> Option<AeroCell> {
+        Vehicle::aero_cell(self, mach, alpha, delta_e, section)
+    }
+    #[inline]
     fn propulsion(&self, phi: f64, mach: f64, q_psf: f64, log: &mut OutOfRangeLog) -> Propulsion {
         Vehicle::propulsion(self, phi, mach, q_psf, log)
     }
@@ -222,6 +252,16 @@ impl<T: VehicleModel + ?Sized> VehicleModel for &T {
         log: &mut OutOfRangeLog,
     ) -> AeroDelta {
         (**self).aero_delta(basic, mach, alpha, delta_e, section, log)
+    }
+    #[inline]
+    fn aero_cell(
+        &self,
+        mach: f64,
+        alpha: f64,
+        delta_e: f64,
+        section: &mut ElevonSection,
+    ) -> Option<AeroCell> {
+        (**self).aero_cell(mach, alpha, delta_e, section)
     }
     fn propulsion(&self, phi: f64, mach: f64, q_psf: f64, log: &mut OutOfRangeLog) -> Propulsion {
         (**self).propulsion(phi, mach, q_psf, log)

@@ -71,7 +71,7 @@ pub use analysis::{CurvatureJump, FaceJump, curvature_jumps, face_derivative_jum
 pub use axis::Axis;
 pub use error::{BuildFault, ParseFault, TableError};
 pub use kernel::Real;
-pub use multi::{LastAxisSection, MultiTable, SECTION_MAX_VARS};
+pub use multi::{LastAxisCubic, LastAxisSection, MultiTable, SECTION_MAX_VARS};
 pub use options::{Extrapolate, Scheme, Slopes, TableOptions};
 pub use set::TableSet;
 pub use table::{AxisMask, BatchOut, Eval, PARALLEL_THRESHOLD, Table};

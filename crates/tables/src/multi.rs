@@ -46,6 +46,31 @@ impl<const NV: usize> Default for LastAxisSection<NV> {
     }
 }
 
+/// The variables of a [`MultiTable`] on one cell of its last axis, at fixed
+/// coordinates of the other axes, as cubic polynomials: for `x` in
+/// `[lo, hi]` (the cell), `t = (x - lo) * inv_h`, variable `v` is
+/// `coef[v][0] + coef[v][1] t + coef[v][2] t^2 + coef[v][3] t^3`, the
+/// tensor kernel's cubic Hermite on that cell with its terms collected by
+/// powers of `t` (equal to [`MultiTable::eval_last`] up to rounding, a few
+/// ulps of the terms; its derivative along the last axis is
+/// `(coef[v][1] + 2 coef[v][2] t + 3 coef[v][3] t^2) inv_h`). A root finder
+/// along the last axis (an elevon trim) iterates on these ~10 flops per
+/// variable instead of a table evaluation. From
+/// [`MultiTable::last_axis_cubic`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LastAxisCubic<const NV: usize> {
+    /// Lower node of the cell along the last axis.
+    pub lo: f64,
+    /// Upper node of the cell along the last axis.
+    pub hi: f64,
+    /// `1 / (hi - lo)` (the axis' stored reciprocal).
+    pub inv_h: f64,
+    /// Per variable, the coefficients of `1, t, t^2, t^3`.
+    pub coef: [[f64; 4]; NV],
+    /// The axes out of range among the fixed ones (the last axis is inside).
+    pub mask: AxisMask,
+}
+
 /// Several dependent variables sharing one N-D grid and one [`TableOptions`]
 /// (e.g. CL, CD and Cm on (Mach, alpha)), evaluated in one pass.
 ///
@@ -169,6 +194,86 @@ impl MultiTable {
             }),
             vrec,
             vars: tables.iter().map(|t| t.name().to_string()).collect(),
+        })
+    }
+
+    /// A tensor-product table on `self`'s grid whose variable `v` is
+    /// `k * self_v + base_v`, with `base` a tensor-product table on `self`'s
+    /// leading axes (all but the last: same points, same extrapolation
+    /// policies) taken constant along the last axis, e.g. the total
+    /// coefficients `basic(M, alpha) + 2 increment(M, alpha, delta_e)` of a
+    /// vehicle. The node records (values and mixed partials) are combined
+    /// node by node, so the interpolant is that sum (to the rounding of one
+    /// multiply-add per record entry); named `name`, variables named as
+    /// `self`'s. Errors ([`BuildFault::NotShared`]) when the schemes are not
+    /// tensor-product, the variable counts differ, or `base`'s axes or
+    /// options are not `self`'s leading ones.
+    pub fn scaled_plus_leading(
+        &self,
+        name: &str,
+        k: f64,
+        base: &MultiTable,
+    ) -> Result<MultiTable, TableError> {
+        let (a, b) = (&*self.inner, &*base.inner);
+        let n = a.axes.len();
+        let fault = |what| TableError::Build {
+            table: name.to_string(),
+            fault: BuildFault::NotShared {
+                first: a.name.clone(),
+                var: b.name.clone(),
+                what,
+            },
+        };
+        let tensor = crate::Scheme::TensorHermite;
+        if a.opts.scheme != tensor || b.opts.scheme != tensor {
+            return Err(fault("scheme (tensor_hermite needed)"));
+        }
+        if n < 2 || b.axes.len() + 1 != n || b.axes[..] != a.axes[..n - 1] {
+            return Err(fault("axes"));
+        }
+        if a.opts.extrapolate[..n - 1] != b.opts.extrapolate[..n - 1] {
+            return Err(fault("options"));
+        }
+        if self.nvars() != base.nvars() {
+            return Err(fault("variables"));
+        }
+        let (nv, vrec, brec) = (self.nvars(), self.vrec, base.vrec);
+        let last = a.axes[n - 1].len();
+        let nodes: usize = a.axes.iter().map(Axis::len).product();
+        let mut data = vec![0.0; nodes * a.rec + 8];
+        let start = ((64 - data.as_ptr() as usize % 64) % 64) / 8;
+        for node in 0..nodes {
+            let bn = node / last;
+            for v in 0..nv {
+                let src = &a.data[a.start + node * a.rec + v * vrec..][..vrec];
+                let bsrc = &b.data[b.start + bn * b.rec + v * brec..][..brec];
+                let dst = &mut data[start + node * a.rec + v * vrec..][..vrec];
+                // record slots: derivative masks, the last axis in bit 0; the
+                // base's slot is the mask over the leading axes (s >> 1), and
+                // it has no derivative along the last axis
+                for (s, d) in dst.iter_mut().enumerate() {
+                    *d = if s & 1 == 0 {
+                        k * src[s] + bsrc[s >> 1]
+                    } else {
+                        k * src[s]
+                    };
+                }
+            }
+        }
+        Ok(MultiTable {
+            inner: Arc::new(Inner {
+                name: name.to_string(),
+                axes: a.axes.clone(),
+                opts: a.opts,
+                rec: a.rec,
+                data,
+                start,
+                node_stride: a.node_stride,
+                corner_off: a.corner_off,
+                simd: a.simd,
+            }),
+            vrec,
+            vars: self.vars.clone(),
         })
     }
 
@@ -365,6 +470,106 @@ impl MultiTable {
         }
         kernel::section3_eval_all(inner, &section.sums, &h2, &dh2, values, dlast);
         Ok(AxisMask(section.mask | u8::from(o2) << 2))
+    }
+
+    /// The first `NV` variables at the fixed coordinates `x[0]`, `x[1]` of a
+    /// 3-D tensor-product table, on the last axis' cell holding `x[2]`, as
+    /// cubics in the last coordinate ([`LastAxisCubic`]), with the
+    /// contraction over the fixed axes kept in `section` (shared with
+    /// [`MultiTable::eval_last`]). `Ok(None)` when the table is not a 3-D
+    /// tensor-product table, or `x[2]` lies outside its axis (the
+    /// extrapolation policies then apply: use [`MultiTable::eval_last`]).
+    /// Errors as [`MultiTable::eval_last`]. Allocates nothing.
+    ///
+    /// ```
+    /// use hsv_tables::{Axis, LastAxisSection, MultiTable, Scheme, TableOptions};
+    /// let axes = vec![
+    ///     Axis::new("mach", vec![1.0, 2.0, 3.0]).unwrap(),
+    ///     Axis::new("alpha_deg", vec![0.0, 4.0]).unwrap(),
+    ///     Axis::new("delta_e_deg", vec![-10.0, 0.0, 10.0]).unwrap(),
+    /// ];
+    /// let v: Vec<f64> = (0..18).map(|i| (i as f64 * 0.7).sin()).collect();
+    /// let m = MultiTable::new("aero", axes, vec![("dcm".to_string(), v)],
+    ///     TableOptions::scheme(Scheme::TensorHermite)).unwrap();
+    /// let mut sec = LastAxisSection::<1>::default();
+    /// let c = m.last_axis_cubic(&[1.5, 2.0, -3.0], &mut sec).unwrap().unwrap();
+    /// assert_eq!((c.lo, c.hi), (-10.0, 0.0));
+    /// let t = (-3.0 - c.lo) * c.inv_h;
+    /// let p = c.coef[0];
+    /// let cubic = p[0] + t * (p[1] + t * (p[2] + t * p[3]));
+    /// let (mut val, mut d) = ([0.0; 1], [0.0; 1]);
+    /// m.eval_last(&[1.5, 2.0, -3.0], &mut sec, &mut val, &mut d).unwrap();
+    /// assert!((cubic - val[0]).abs() < 1e-14);
+    /// ```
+    #[inline]
+    pub fn last_axis_cubic<const NV: usize>(
+        &self,
+        x: &[f64],
+        section: &mut LastAxisSection<NV>,
+    ) -> Result<Option<LastAxisCubic<NV>>, TableError> {
+        const { assert!(NV <= SECTION_MAX_VARS) };
+        let nd = self.ndim();
+        self.check(x.len(), self.nvars(), None)?;
+        if NV > self.nvars() {
+            return Err(TableError::Length {
+                table: self.inner.name.clone(),
+                what: "section variables",
+                expected: self.nvars(),
+                got: NV,
+            });
+        }
+        let inner = &*self.inner;
+        if !(nd == 3 && inner.opts.scheme == crate::Scheme::TensorHermite) {
+            return Ok(None);
+        }
+        let ax = &inner.axes[2];
+        // inside the last axis only (NaN fails this too)
+        if !(x[2] >= ax.lo() && x[2] <= ax.hi()) {
+            return Ok(None);
+        }
+        let key = [x[0].to_bits(), x[1].to_bits()];
+        let (i2, lo, hi, inv_h) = ax.locate(x[2], None);
+        if section.cell == usize::MAX || section.key != key || section.cell != i2 {
+            let a0 = kernel::tensor_axis(inner, 0, x[0])?;
+            let a1 = kernel::tensor_axis(inner, 1, x[1])?;
+            kernel::section3_build(
+                inner,
+                self.vrec,
+                (a0.0, &a0.1),
+                (a1.0, &a1.1),
+                i2,
+                &mut section.sums[..],
+            );
+            section.key = key;
+            section.cell = i2;
+            section.mask = u8::from(a0.3) | u8::from(a1.3) << 1;
+        }
+        let h = hi - lo;
+        let mut coef = [[0.0; 4]; NV];
+        for (c, u) in coef.iter_mut().zip(section.sums.iter()) {
+            // the lanes of the partial sums: corner 0 / 1 along the last axis,
+            // value and slope along it (lanes 0, 2 and 1, 3: the middle axis'
+            // value and slope terms, both already weighted)
+            let v0 = u[0][0] + u[0][2];
+            let v1 = u[1][0] + u[1][2];
+            let s0 = (u[0][1] + u[0][3]) * h;
+            let s1 = (u[1][1] + u[1][3]) * h;
+            // h00 = 1 - 3t^2 + 2t^3, h01 = 3t^2 - 2t^3, h10 = t - 2t^2 + t^3,
+            // h11 = t^3 - t^2
+            *c = [
+                v0,
+                s0,
+                3.0 * (v1 - v0) - 2.0 * s0 - s1,
+                2.0 * (v0 - v1) + s0 + s1,
+            ];
+        }
+        Ok(Some(LastAxisCubic {
+            lo,
+            hi,
+            inv_h,
+            coef,
+            mask: AxisMask(section.mask),
+        }))
     }
 
     /// [`MultiTable::eval`] over any [`Real`] scalar (e.g. a num-dual number).

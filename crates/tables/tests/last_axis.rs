@@ -149,3 +149,186 @@ fn eval_last_errors_match_eval_grad() {
     assert!(m.eval_last(&mid, &mut sec2, &mut v2, &mut d2).is_err());
     assert!(m.eval_last(&mid[..2], &mut sec, &mut val, &mut d).is_err());
 }
+
+/// `MultiTable::last_axis_cubic`: inside the last axis, the cell's cubic
+/// equals `eval_grad`'s value and last-axis derivative to rounding (1e-14 of
+/// the values' scale), on the cell `eval_grad` uses, with the fixed axes'
+/// out-of-range mask; `None` outside the last axis and for other schemes and
+/// dimension counts; errors as `eval_last`.
+#[test]
+fn last_axis_cubic_matches_eval_grad() {
+    for (seed, ex) in [
+        (5u64, Extrapolate::Clamp),
+        (6, Extrapolate::LinearExtrapolate),
+    ] {
+        let mut r = rng(seed);
+        let axes = random_axes(&mut r, 3, 2, 6);
+        let vars: Vec<(String, Vec<f64>)> = (0..3)
+            .map(|v| (format!("v{v}"), random_values(&mut r, &axes)))
+            .collect();
+        let opts = TableOptions::scheme(Scheme::TensorHermite).with_extrapolate_all(ex);
+        let m = MultiTable::new("m", axes.clone(), vars, opts).unwrap();
+        let mut sec = LastAxisSection::<3>::default();
+        let (mut full, mut g) = ([0.0; 3], [0.0; 9]);
+        let mut x: Vec<f64> = axes.iter().map(|a| coord(&mut r, a)).collect();
+        let (mut inside, mut outside) = (0, 0);
+        for _ in 0..3000 {
+            if r.random_bool(0.2) {
+                x[0] = coord(&mut r, &axes[0]);
+                x[1] = coord(&mut r, &axes[1]);
+            }
+            x[2] = coord(&mut r, &axes[2]);
+            let mask = m.eval_grad(&x, &mut full, &mut g).unwrap();
+            let Some(c) = m.last_axis_cubic(&x, &mut sec).unwrap() else {
+                assert!(mask.contains(2), "{x:?}");
+                outside += 1;
+                continue;
+            };
+            inside += 1;
+            assert!(!mask.contains(2));
+            assert_eq!(c.mask.0, mask.0, "{x:?}");
+            assert!(c.lo <= x[2] && x[2] <= c.hi && c.lo < c.hi);
+            assert_eq!(c.inv_h, 1.0 / (c.hi - c.lo));
+            let t = (x[2] - c.lo) * c.inv_h;
+            for v in 0..3 {
+                let p = c.coef[v];
+                let val = p[0] + t * (p[1] + t * (p[2] + t * p[3]));
+                let d = (p[1] + t * (2.0 * p[2] + t * 3.0 * p[3])) * c.inv_h;
+                let scale = p.iter().map(|a| a.abs()).sum::<f64>().max(1.0);
+                assert!((val - full[v]).abs() < 1e-14 * scale, "{v} at {x:?}");
+                let dscale = scale * c.inv_h;
+                assert!((d - g[3 * v + 2]).abs() < 1e-13 * dscale, "d{v} at {x:?}");
+            }
+            // eval_last on the same section afterwards: still the full kernel's bits
+            let (mut val, mut d) = ([0.0; 3], [0.0; 3]);
+            m.eval_last(&x, &mut sec, &mut val, &mut d).unwrap();
+            assert_eq!(val.map(f64::to_bits), full.map(f64::to_bits));
+        }
+        assert!(inside > 1000 && outside > 100, "{inside} {outside}");
+    }
+    // other schemes and dimension counts: None
+    let mut r = rng(9);
+    for (nd, scheme) in [
+        (3, Scheme::Draper),
+        (3, Scheme::Linear),
+        (2, Scheme::TensorHermite),
+        (4, Scheme::TensorHermite),
+    ] {
+        let axes = random_axes(&mut r, nd, 2, 4);
+        let vals = random_values(&mut r, &axes);
+        let m = MultiTable::new(
+            "m",
+            axes.clone(),
+            vec![("v".into(), vals)],
+            TableOptions::scheme(scheme),
+        )
+        .unwrap();
+        let mid: Vec<f64> = axes.iter().map(|a| 0.5 * (a.lo() + a.hi())).collect();
+        let mut sec = LastAxisSection::<1>::default();
+        assert!(m.last_axis_cubic(&mid, &mut sec).unwrap().is_none());
+    }
+    // errors: NaN fixed coordinate, wrong lengths
+    let axes = random_axes(&mut r, 3, 3, 4);
+    let vals = random_values(&mut r, &axes);
+    let m = MultiTable::new(
+        "m",
+        axes.clone(),
+        vec![("v".into(), vals)],
+        TableOptions::scheme(Scheme::TensorHermite),
+    )
+    .unwrap();
+    let mid: Vec<f64> = axes.iter().map(|a| 0.5 * (a.lo() + a.hi())).collect();
+    let mut sec = LastAxisSection::<1>::default();
+    assert!(
+        m.last_axis_cubic(&[f64::NAN, mid[1], mid[2]], &mut sec)
+            .is_err()
+    );
+    assert!(
+        m.last_axis_cubic(&[mid[0], mid[1], f64::NAN], &mut sec)
+            .unwrap()
+            .is_none()
+    );
+    assert!(m.last_axis_cubic(&mid[..2], &mut sec).is_err());
+    let mut sec2 = LastAxisSection::<2>::default();
+    assert!(m.last_axis_cubic(&mid, &mut sec2).is_err());
+}
+
+/// `MultiTable::scaled_plus_leading`: `k A + B` with `B` on the leading axes of `A` equals
+/// the sum of the two tables' evaluations (values and every gradient component) to
+/// rounding, inside and outside the grid; incompatible tables are typed errors.
+#[test]
+fn scaled_plus_leading_is_the_sum_of_the_tables() {
+    for (seed, ex) in [
+        (11u64, Extrapolate::Clamp),
+        (12, Extrapolate::LinearExtrapolate),
+    ] {
+        let mut r = rng(seed);
+        let axes = random_axes(&mut r, 3, 2, 6);
+        let opts = TableOptions::scheme(Scheme::TensorHermite).with_extrapolate_all(ex);
+        let vars_a: Vec<(String, Vec<f64>)> = (0..3)
+            .map(|v| (format!("a{v}"), random_values(&mut r, &axes)))
+            .collect();
+        let a = MultiTable::new("a", axes.clone(), vars_a, opts).unwrap();
+        let vars_b: Vec<(String, Vec<f64>)> = (0..3)
+            .map(|v| (format!("b{v}"), random_values(&mut r, &axes[..2])))
+            .collect();
+        let b = MultiTable::new("b", axes[..2].to_vec(), vars_b, opts).unwrap();
+        let k = 2.0;
+        let c = a.scaled_plus_leading("c", k, &b).unwrap();
+        assert_eq!(c.name(), "c");
+        assert_eq!(c.vars(), a.vars());
+        let (mut va, mut ga, mut vb, mut gb, mut vc, mut gc) =
+            ([0.0; 3], [0.0; 9], [0.0; 3], [0.0; 6], [0.0; 3], [0.0; 9]);
+        for _ in 0..2000 {
+            let x: Vec<f64> = axes.iter().map(|ax| coord(&mut r, ax)).collect();
+            let ma = a.eval_grad(&x, &mut va, &mut ga).unwrap();
+            b.eval_grad(&x[..2], &mut vb, &mut gb).unwrap();
+            assert_eq!(c.eval_grad(&x, &mut vc, &mut gc).unwrap(), ma);
+            for v in 0..3 {
+                let want = k * va[v] + vb[v];
+                let scale = 1.0 + va[v].abs() + vb[v].abs();
+                assert!((vc[v] - want).abs() < 1e-14 * scale, "{v} at {x:?}");
+                for j in 0..3 {
+                    let want = k * ga[3 * v + j] + if j < 2 { gb[2 * v + j] } else { 0.0 };
+                    let scale =
+                        1.0 + ga[3 * v + j].abs() + if j < 2 { gb[2 * v + j].abs() } else { 0.0 };
+                    assert!(
+                        (gc[3 * v + j] - want).abs() < 1e-13 * scale,
+                        "d{j} {v} at {x:?}"
+                    );
+                }
+            }
+        }
+    }
+    // incompatible: other axes, options, scheme, variable count
+    let mut r = rng(13);
+    let axes = random_axes(&mut r, 3, 3, 4);
+    let opts = TableOptions::scheme(Scheme::TensorHermite);
+    let one = |axes: &[Axis], opts, n: usize, r: &mut ChaCha8Rng| {
+        let vars = (0..n)
+            .map(|v| (format!("v{v}"), random_values(r, axes)))
+            .collect();
+        MultiTable::new("t", axes.to_vec(), vars, opts).unwrap()
+    };
+    let a = one(&axes, opts, 2, &mut r);
+    let other = random_axes(&mut r, 2, 3, 4);
+    for base in [
+        one(&other, opts, 2, &mut r),
+        one(
+            &axes[..2],
+            opts.with_extrapolate(0, Extrapolate::LinearExtrapolate),
+            2,
+            &mut r,
+        ),
+        one(&axes[..2], TableOptions::scheme(Scheme::Draper), 2, &mut r),
+        one(&axes[..2], opts, 1, &mut r),
+        one(&axes[1..], opts, 2, &mut r),
+    ] {
+        let e = a.scaled_plus_leading("c", 2.0, &base).unwrap_err();
+        assert!(e.to_string().contains("differs"), "{e}");
+    }
+    assert!(
+        a.scaled_plus_leading("c", 2.0, &one(&axes[..2], opts, 2, &mut r))
+            .is_ok()
+    );
+}

@@ -126,6 +126,75 @@ impl LegTemplate {
     }
 }
 
+/// A leg problem as flown by a study: the same dynamics, initial state, cutoff and time limit,
+/// without the running cost and the inequality penalties (a flight reports states and times
+/// only; the quadrature of the solver's cost would be the forward integration's unread last
+/// component). [`fly_nominal`] and [`fly_sample`] fly through it, so both skip the same work
+/// and the zero-dispersion replay stays the nominal bit for bit.
+struct Flight<'a, P>(&'a P);
+
+impl<P: Problem> Problem for Flight<'_, P> {
+    fn n_states(&self) -> usize {
+        self.0.n_states()
+    }
+    fn n_controls(&self) -> usize {
+        self.0.n_controls()
+    }
+    fn n_constraints(&self) -> usize {
+        self.0.n_constraints()
+    }
+    fn n_switches(&self) -> usize {
+        self.0.n_switches()
+    }
+    fn n_params(&self) -> usize {
+        self.0.n_params()
+    }
+    fn n_inequalities(&self) -> usize {
+        self.0.n_inequalities()
+    }
+    fn initial_state(&self, p: &[f64], x0: &mut [f64]) {
+        self.0.initial_state(p, x0)
+    }
+    #[inline]
+    fn dynamics(&self, t: f64, x: &[f64], u: &[f64], phase: usize, f: &mut [f64]) {
+        self.0.dynamics(t, x, u, phase, f)
+    }
+    fn dynamics_jacobians(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        phase: usize,
+        fx: &mut [f64],
+        fu: &mut [f64],
+    ) {
+        self.0.dynamics_jacobians(t, x, u, phase, fx, fu)
+    }
+    /// No running cost (not reported).
+    #[inline]
+    fn running_cost(&self, _t: f64, _x: &[f64], _u: &[f64], _phase: usize) -> f64 {
+        0.0
+    }
+    /// No inequality penalties (not reported): all zero.
+    #[inline]
+    fn inequalities(&self, _t: f64, _x: &[f64], _u: &[f64], _phase: usize, _c: &mut [f64]) {}
+    fn cutoff(&self, t: f64, x: &[f64]) -> f64 {
+        self.0.cutoff(t, x)
+    }
+    fn cutoff_gradient(&self, t: f64, x: &[f64], omega_x: &mut [f64]) -> f64 {
+        self.0.cutoff_gradient(t, x, omega_x)
+    }
+    fn switch_condition(&self, t: f64, x: &[f64], phase: usize) -> Option<f64> {
+        self.0.switch_condition(t, x, phase)
+    }
+    fn control_period(&self, i: usize) -> Option<f64> {
+        self.0.control_period(i)
+    }
+    fn max_time(&self) -> f64 {
+        self.0.max_time()
+    }
+}
+
 /// Fly `controls` on the undispersed leg `p` (the nominal), from a fresh evaluation context.
 pub fn fly_nominal(
     p: &LegProblem,
@@ -137,7 +206,7 @@ pub fn fly_nominal(
     let mut ctrl = controls.clone();
     let gains = vec![1.0; p.n_inequalities()];
     sweep
-        .forward(p, &mut ctrl, &[], &[], &gains, method, MAX_STEPS)
+        .forward(&Flight(p), &mut ctrl, &[], &[], &gains, method, MAX_STEPS)
         .map_err(|e| e.to_string())?;
     let nb = sweep.n_boundaries();
     let xf = sweep.state(nb - 1).to_vec();
@@ -176,7 +245,7 @@ pub fn fly_sample(
     let mut ctrl = controls.clone();
     let gains = vec![1.0; r.n_inequalities()];
     sweep
-        .forward(&r, &mut ctrl, &[], &[], &gains, method, MAX_STEPS)
+        .forward(&Flight(&r), &mut ctrl, &[], &[], &gains, method, MAX_STEPS)
         .map_err(|e| e.to_string())?;
     let nb = sweep.n_boundaries();
     let xf = sweep.state(nb - 1).to_vec();

@@ -177,12 +177,66 @@ impl AeroDelta {
     }
 }
 
+/// The aerodynamic coefficients CL, CD, Cm (basic plus elevons, as [`AeroDelta`]) at fixed
+/// (Mach, alpha) on one cell of the elevon table's delta_e axis, as cubic polynomials in
+/// delta_e: for [`Vehicle`], the tensor cubic Hermite of its total-coefficient table on that
+/// cell with its terms collected ([`hsv_tables::LastAxisCubic`]). An elevon trim iterates on
+/// them (a few flops per iterate instead of table evaluations); the values equal
+/// [`crate::vehicle_model::VehicleModel::aero_delta`]'s to rounding (a few ulps of the
+/// terms). From [`crate::vehicle_model::VehicleModel::aero_cell`]; a wrapper
+/// ([`crate::dispersion::Dispersed`]) may transform the coefficients.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AeroCell {
+    /// Lower end of the cell, in the table's delta_e units (`scale` x rad).
+    pub lo: f64,
+    /// Upper end of the cell, in the table's delta_e units.
+    pub hi: f64,
+    /// `1 / (hi - lo)`.
+    pub inv_h: f64,
+    /// Table delta_e units per rad (e.g. 180/pi for a table in degrees).
+    pub scale: f64,
+    /// CL, CD, Cm: the coefficients of `1, t, t^2, t^3`, `t = (scale delta_e - lo) inv_h`.
+    pub coef: [[f64; 4]; 3],
+}
+
+impl AeroCell {
+    /// The table coordinate of `delta_e` \[rad\] if it lies on the cell.
+    #[inline]
+    pub fn coordinate(&self, delta_e: f64) -> Option<f64> {
+        let x = delta_e * self.scale;
+        (x >= self.lo && x <= self.hi).then_some(x)
+    }
+
+    /// CL, CD, Cm and their delta_e partials \[1/rad\] at the table coordinate `x`
+    /// ([`AeroCell::coordinate`]).
+    #[inline]
+    pub fn eval(&self, x: f64) -> AeroDelta {
+        let t = (x - self.lo) * self.inv_h;
+        let dt = self.inv_h * self.scale;
+        let v = |c: &[f64; 4]| c[0] + t * (c[1] + t * (c[2] + t * c[3]));
+        let d = |c: &[f64; 4]| (c[1] + t * (2.0 * c[2] + t * (3.0 * c[3]))) * dt;
+        let [l, dd, m] = &self.coef;
+        AeroDelta {
+            cl: v(l),
+            cd: v(dd),
+            cm: v(m),
+            dcl_de: d(l),
+            dcd_de: d(dd),
+            dcm_de: d(m),
+        }
+    }
+}
+
 /// Work shared by the aerodynamic evaluations of one elevon trim (fixed Mach and alpha,
-/// varying delta_e): the elevon-increment table contracted over Mach and alpha on one
-/// delta_e cell ([`hsv_tables::LastAxisSection`]). Start each solve from
-/// `ElevonSection::default()`; a section also checks its coordinates itself.
+/// varying delta_e): the elevon-increment table and the total-coefficient table contracted
+/// over Mach and alpha on one delta_e cell ([`hsv_tables::LastAxisSection`], one per table).
+/// Start each solve from `ElevonSection::default()`; a section also checks its coordinates
+/// itself.
 #[derive(Debug, Clone, Copy, Default)]
-pub struct ElevonSection(hsv_tables::LastAxisSection<3>);
+pub struct ElevonSection {
+    increments: hsv_tables::LastAxisSection<3>,
+    totals: hsv_tables::LastAxisSection<3>,
+}
 
 /// Air-breathing propulsion and partials with respect to (phi, Mach, q_psf).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -246,6 +300,9 @@ pub struct Vehicle {
     ct: VehicleTable,
     isp: VehicleTable,
     propulsion_alpha: Option<VehicleTable>,
+    /// The total coefficients CL, CD, Cm on the elevon table's grid (see
+    /// [`Vehicle::aero_cell`]); `None` when the basic and elevon tables do not combine.
+    totals: Option<VehicleTable>,
 }
 
 /// Table keys of `vehicle.toml`, in the order of [`Vehicle::tables`].
@@ -502,6 +559,7 @@ impl Vehicle {
             )?),
         };
         let heating = build_heating(&ck, &vf)?;
+        let totals = elevon.scaled_plus_leading(elevon_multiplier, &basic);
         Ok(Vehicle {
             name: vf.name.clone(),
             heating,
@@ -516,6 +574,7 @@ impl Vehicle {
             ct,
             isp,
             propulsion_alpha,
+            totals,
         })
     }
 
@@ -622,7 +681,7 @@ impl Vehicle {
         let (mut ve, mut de) = ([0.0; 3], [0.0; 3]);
         self.elevon.eval_last(
             &[mach, alpha, delta_e],
-            &mut section.0,
+            &mut section.increments,
             &mut ve,
             &mut de,
             log,
@@ -636,6 +695,37 @@ impl Vehicle {
             dcd_de: k * de[1],
             dcm_de: k * de[2],
         }
+    }
+
+    /// The total coefficients (basic plus elevons) on the elevon table's delta_e cell holding
+    /// `delta_e` as cubics ([`AeroCell`]), from the total-coefficient table (the basic table
+    /// plus `elevon_multiplier` times the elevon table, combined node by node at load time:
+    /// [`hsv_tables::MultiTable::scaled_plus_leading`]), so an elevon trim needs no basic
+    /// evaluation; `None` when the tables do not combine (not tensor cubic Hermite, other
+    /// grids or policies), `delta_e` is outside the delta_e axis, or Mach or alpha are
+    /// outside the tables (of the Cmq table too: then [`Vehicle::aero_delta`], which records
+    /// them). Records nothing.
+    #[inline]
+    pub fn aero_cell(
+        &self,
+        mach: f64,
+        alpha: f64,
+        delta_e: f64,
+        section: &mut ElevonSection,
+    ) -> Option<AeroCell> {
+        let t = self.totals.as_ref()?;
+        let x = [mach, alpha, delta_e];
+        let c = t.last_axis_cubic(&x, &mut section.totals)?;
+        if !self.cmq.in_range(&x[..2]) {
+            return None;
+        }
+        Some(AeroCell {
+            lo: c.lo,
+            hi: c.hi,
+            inv_h: c.inv_h,
+            scale: t.scale(2),
+            coef: c.coef,
+        })
     }
 
     /// [`Vehicle::propulsion`] without the partials (zero): the same CT and Isp, bit for bit,

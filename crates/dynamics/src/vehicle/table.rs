@@ -3,7 +3,8 @@
 //! extrapolation policy of `vehicle.toml`, and out-of-range logging.
 
 use hsv_tables::{
-    Extrapolate, LastAxisSection, MultiTable, Scheme, Slopes, Table, TableOptions, TableSet,
+    Extrapolate, LastAxisCubic, LastAxisSection, MultiTable, Scheme, Slopes, Table, TableOptions,
+    TableSet,
 };
 
 use super::config::{Check, PolicyName, SchemeName, SlopesName, TableRef};
@@ -326,6 +327,52 @@ impl VehicleTable {
         }
         if (0..n).any(|i| xt[i] < self.lo[i] || xt[i] > self.hi[i]) {
             self.log_out_of_range(&xt[..n], log);
+        }
+    }
+
+    /// `k` times this table plus `base`, a table on this table's leading axes (constant along
+    /// the last one), as one table with this table's key, axes and variable names
+    /// ([`MultiTable::scaled_plus_leading`]); `None` when they do not combine (scheme, axes,
+    /// policies, variable count).
+    pub(crate) fn scaled_plus_leading(&self, k: f64, base: &VehicleTable) -> Option<VehicleTable> {
+        if base.ndim + 1 != self.ndim || base.scale[..base.ndim] != self.scale[..base.ndim] {
+            return None;
+        }
+        let multi = self
+            .multi
+            .scaled_plus_leading(self.key, k, &base.multi)
+            .ok()?;
+        Some(VehicleTable {
+            multi,
+            ..self.clone()
+        })
+    }
+
+    /// True when an evaluation at the model coordinates `x` would record nothing (every
+    /// coordinate inside its axis; a NaN is not).
+    #[inline]
+    pub(crate) fn in_range(&self, x: &[f64]) -> bool {
+        let xt = self.table_coords(x);
+        (0..self.ndim).all(|i| xt[i] >= self.lo[i] && xt[i] <= self.hi[i])
+    }
+
+    /// The `NV` variables on the cell of the LAST axis holding `x` as cubics
+    /// ([`MultiTable::last_axis_cubic`], in TABLE coordinates: the cell bounds and `t` are
+    /// in the file's units, e.g. deg, see [`VehicleTable::scale`]), sharing `section` with
+    /// [`VehicleTable::eval_last`]. `None` when the table has no such form, the last
+    /// coordinate is outside its axis, or a fixed coordinate is out of range or NaN (the
+    /// caller then evaluates with [`VehicleTable::eval_last`], which records the
+    /// out-of-range axes and applies the policies). Records nothing.
+    #[inline]
+    pub(crate) fn last_axis_cubic<const NV: usize>(
+        &self,
+        x: &[f64],
+        section: &mut LastAxisSection<NV>,
+    ) -> Option<LastAxisCubic<NV>> {
+        let xt = self.table_coords(x);
+        match self.multi.last_axis_cubic(&xt[..self.ndim], section) {
+            Ok(Some(c)) if !c.mask.any() => Some(c),
+            _ => None,
         }
     }
 
