@@ -91,6 +91,20 @@ struct Grid {
     knots: Vec<(f64, f64)>,
 }
 
+impl Grid {
+    /// The cubic Hermite value on cell `i` at `t` in `[0, 1]` from the knots' values and
+    /// slopes.
+    #[inline(always)]
+    fn value(&self, i: usize, t: f64) -> f64 {
+        let ((y0, m0), (y1, m1)) = (self.knots[i], self.knots[i + 1]);
+        let (t2, t3) = (t * t, t * t * t);
+        (2.0 * t3 - 3.0 * t2 + 1.0) * y0
+            + (t3 - 2.0 * t2 + t) * self.h * m0
+            + (3.0 * t2 - 2.0 * t3) * y1
+            + (t3 - t2) * self.h * m1
+    }
+}
+
 impl Perturbation {
     /// A constant perturbation.
     pub fn constant(c: f64) -> Self {
@@ -166,21 +180,24 @@ impl Perturbation {
         if self.modes.is_empty() {
             return self.constant;
         }
-        if let Some(g) = &self.grid {
-            let u = (x - g.x0) * g.inv_h;
-            if u >= 0.0 && u < (g.knots.len() - 1) as f64 {
-                let i = u as usize;
-                let t = u - i as f64;
-                let ((y0, m0), (y1, m1)) = (g.knots[i], g.knots[i + 1]);
-                let (t2, t3) = (t * t, t * t * t);
-                let v = (2.0 * t3 - 3.0 * t2 + 1.0) * y0
-                    + (t3 - 2.0 * t2 + t) * g.h * m0
-                    + (3.0 * t2 - 2.0 * t3) * y1
-                    + (t3 - t2) * g.h * m1;
-                return self.constant + v;
-            }
+        if let Some((g, i, t)) = self.grid_cell(x) {
+            return self.constant + g.value(i, t);
         }
         self.constant + self.modes_sum(x).0
+    }
+
+    /// The tabulated grid's cell `(grid, i, t)` of `x`, `t` in `[0, 1)`; `None` off the grid
+    /// (or without one): the modes are summed there.
+    #[inline(always)]
+    fn grid_cell(&self, x: f64) -> Option<(&Grid, usize, f64)> {
+        let g = self.grid.as_ref()?;
+        let u = (x - g.x0) * g.inv_h;
+        if u >= 0.0 && u < (g.knots.len() - 1) as f64 {
+            let i = u as usize;
+            Some((g, i, u - i as f64))
+        } else {
+            None
+        }
     }
 
     /// Value and derivative at `x`.
@@ -189,22 +206,13 @@ impl Perturbation {
         if self.modes.is_empty() {
             return (self.constant, 0.0);
         }
-        if let Some(g) = &self.grid {
-            let u = (x - g.x0) * g.inv_h;
-            if u >= 0.0 && u < (g.knots.len() - 1) as f64 {
-                let i = u as usize;
-                let t = u - i as f64;
-                let ((y0, m0), (y1, m1)) = (g.knots[i], g.knots[i + 1]);
-                let (t2, t3) = (t * t, t * t * t);
-                let v = (2.0 * t3 - 3.0 * t2 + 1.0) * y0
-                    + (t3 - 2.0 * t2 + t) * g.h * m0
-                    + (3.0 * t2 - 2.0 * t3) * y1
-                    + (t3 - t2) * g.h * m1;
-                let d = (6.0 * t2 - 6.0 * t) * (y0 - y1) * g.inv_h
-                    + (3.0 * t2 - 4.0 * t + 1.0) * m0
-                    + (3.0 * t2 - 2.0 * t) * m1;
-                return (self.constant + v, d);
-            }
+        if let Some((g, i, t)) = self.grid_cell(x) {
+            let ((y0, m0), (y1, m1)) = (g.knots[i], g.knots[i + 1]);
+            let t2 = t * t;
+            let d = (6.0 * t2 - 6.0 * t) * (y0 - y1) * g.inv_h
+                + (3.0 * t2 - 4.0 * t + 1.0) * m0
+                + (3.0 * t2 - 2.0 * t) * m1;
+            return (self.constant + g.value(i, t), d);
         }
         let (v, d) = self.modes_sum(x);
         (self.constant + v, d)

@@ -370,6 +370,24 @@ impl MultiTable {
         kernel::eval_multi_f64::<true>(&self.inner, self.vrec, x, &mut values[..nv], grads)
     }
 
+    /// Argument checks of the last-axis section paths ([`MultiTable::eval_last`],
+    /// [`MultiTable::last_axis_cubic`]): `x` has one coordinate per axis and the section has
+    /// at most as many variables as the table. Returns the number of axes.
+    #[inline]
+    fn check_section<const NV: usize>(&self, x: &[f64]) -> Result<usize, TableError> {
+        const { assert!(NV <= SECTION_MAX_VARS) };
+        self.check(x.len(), self.nvars(), None)?;
+        if NV > self.nvars() {
+            return Err(TableError::Length {
+                table: self.inner.name.clone(),
+                what: "section variables",
+                expected: self.nvars(),
+                got: NV,
+            });
+        }
+        Ok(self.ndim())
+    }
+
     /// Values of the first `NV` variables at `x` in `values` and their
     /// derivatives along the last axis in `dlast`: the same bits as
     /// [`MultiTable::eval_grad`]'s `values[v]` and `grads[v * ndim + ndim - 1]`
@@ -406,17 +424,7 @@ impl MultiTable {
         values: &mut [f64; NV],
         dlast: &mut [f64; NV],
     ) -> Result<AxisMask, TableError> {
-        const { assert!(NV <= SECTION_MAX_VARS) };
-        let nd = self.ndim();
-        self.check(x.len(), self.nvars(), None)?;
-        if NV > self.nvars() {
-            return Err(TableError::Length {
-                table: self.inner.name.clone(),
-                what: "section variables",
-                expected: self.nvars(),
-                got: NV,
-            });
-        }
+        let nd = self.check_section::<NV>(x)?;
         let inner = &*self.inner;
         let sectioned = nd == 3
             && inner.opts.scheme == crate::Scheme::TensorHermite
@@ -507,17 +515,7 @@ impl MultiTable {
         x: &[f64],
         section: &mut LastAxisSection<NV>,
     ) -> Result<Option<LastAxisCubic<NV>>, TableError> {
-        const { assert!(NV <= SECTION_MAX_VARS) };
-        let nd = self.ndim();
-        self.check(x.len(), self.nvars(), None)?;
-        if NV > self.nvars() {
-            return Err(TableError::Length {
-                table: self.inner.name.clone(),
-                what: "section variables",
-                expected: self.nvars(),
-                got: NV,
-            });
-        }
+        let nd = self.check_section::<NV>(x)?;
         let inner = &*self.inner;
         if !(nd == 3 && inner.opts.scheme == crate::Scheme::TensorHermite) {
             return Ok(None);
