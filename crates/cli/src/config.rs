@@ -412,8 +412,8 @@ pub struct ControlsSection {
     /// the lag, stays at or above the floor from a start at or above it; no
     /// penalty. Measured, the command floor converges worse (the saturated
     /// command opens the Q-hold loop; docs/ROBUSTNESS.md "Why leg 2 stops
-    /// above 1250 psf"); the study replay (`hsv study`) flies the penalty
-    /// form's control law only, so studies need the default.
+    /// above 1250 psf"). Studies (`hsv study`) fly the same law, floor
+    /// included.
     #[serde(default)]
     pub alpha_floor: AlphaFloorMode,
     /// Half-width of the C1 blend of the command floor \[deg\], [0, 1]

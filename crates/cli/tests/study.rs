@@ -698,16 +698,20 @@ fn worked_study_open_and_closed_loop() {
     println!("RMS miss ratio open/closed {:.2}", (so / sc).sqrt());
 }
 
-/// A leg with the command form of the alpha floor is refused by studies (the replay flies the
-/// penalty form's control law), with a message naming the file and the field: before the
-/// solve (`Nominal::solve`) and from a given solution (`Nominal::from_solution`).
+/// A leg with the command form of the alpha floor (`controls.alpha_floor = "command"`, the
+/// floor raised to 3 deg so that it clamps along the guess): the replay and the closed loop fly
+/// the leg's own control law, floor included, so a zero-dispersion study in both modes is the
+/// nominal bit for bit; with the penalty form's law the clamped arcs would differ.
 #[test]
-fn a_leg_with_the_command_alpha_floor_is_refused() {
-    let text = short_leg2_text().replace("[controls]\n", "[controls]\nalpha_floor = \"command\"\n");
+fn command_alpha_floor_zero_dispersion_is_the_nominal() {
+    let text = short_leg2_text()
+        .replace("[controls]\n", "[controls]\nalpha_floor = \"command\"\n")
+        .replace("alpha_min_deg = -1.0", "alpha_min_deg = 3.0");
+    assert!(text.contains("alpha_min_deg = 3.0"));
     let mut cfg = LegConfig::parse(&text, "leg2-short.toml").unwrap();
     cfg.dir = cases();
     let setup = hsv_cli::legs::setup(cfg, &mut ()).unwrap();
-    let e = Nominal::from_solution(
+    let nom = Nominal::from_solution(
         &setup.problem,
         setup.guess.controls.clone(),
         setup.options.method,
@@ -715,14 +719,47 @@ fn a_leg_with_the_command_alpha_floor_is_refused() {
         0.0,
         "leg2-short.toml".into(),
     )
-    .unwrap_err()
-    .to_string();
-    assert!(
-        e.contains("leg2-short.toml") && e.contains("controls.alpha_floor"),
-        "{e}"
-    );
-    let mut cfg = LegConfig::parse(&text, "leg2-short.toml").unwrap();
-    cfg.dir = cases();
-    let e = Nominal::solve(cfg).unwrap_err().to_string();
-    assert!(e.contains("controls.alpha_floor"), "{e}");
+    .unwrap();
+    // the floor clamps somewhere along the flown nominal: the unfloored command is below it
+    let leg = nom.template.build();
+    let mut unfloored = nom.template.build();
+    unfloored.alpha_floor = hsv_cli::legs::problem::AlphaFloor::Penalty;
+    let mut sw = Sweep::new(&leg);
+    let o = fly_nominal(&leg, &nom.controls, nom.method, &mut sw).unwrap();
+    assert_eq!(o, nom.outcome);
+    let a_min = 3.0f64.to_radians();
+    let mut u = [0.0; 2];
+    let clamped = (0..sw.n_boundaries())
+        .filter(|&b| {
+            nom.controls.eval(sw.time(b), &mut u);
+            unfloored.alpha_command(sw.state(b), &u) < a_min
+        })
+        .count();
+    assert!(clamped > 0, "the floor never acts");
+    // the replay's Jacobians carry the floor's slope (zero where it clamps): against finite
+    // differences at clamped states away from the kink, dispersed, as the unfloored check
+    let disp = study(ALL_ON);
+    let sample = dispersion::draw(&disp.study, 0);
+    let mut checked = 0;
+    for b in 0..sw.n_boundaries() {
+        nom.controls.eval(sw.time(b), &mut u);
+        if unfloored.alpha_command(sw.state(b), &u) < a_min - 0.5f64.to_radians() {
+            let x = sw.state(b).to_vec();
+            let [ef, ep] = hsv_cli::study::replay::replay_jacobian_error(&leg, &sample, &x, &u);
+            assert!(ef < 1e-4 && ep < 1e-4, "boundary {b}: {ef:e} {ep:e}");
+            checked += 1;
+        }
+    }
+    assert!(checked > 0, "no clamped state away from the kink");
+    let cfg = study("mode = [\"open_loop\", \"closed_loop\"]");
+    let recs = run_study(&nom, &cfg.study, 0..2, 2).unwrap();
+    assert_eq!(recs.len(), 4);
+    for r in &recs {
+        assert_eq!(
+            r.record.outcome.as_ref().unwrap(),
+            &nom.outcome,
+            "{:?}",
+            r.mode
+        );
+    }
 }

@@ -87,10 +87,6 @@ pub struct Nominal {
     pub options: Option<hsv_tpbvp::SolverOptions>,
 }
 
-/// Why a leg with `controls.alpha_floor = "command"` is refused by studies.
-const ALPHA_FLOOR_UNSUPPORTED: &str = "controls.alpha_floor = \"command\" is not supported by \
-     studies (the replay flies the penalty form's control law); use \"penalty\"";
-
 impl Nominal {
     /// Solve the study's nominal leg (its `leg_config`, relative to the study file).
     pub fn solve_for(cfg: &config::StudyConfig) -> Result<Nominal, StudyError> {
@@ -106,12 +102,6 @@ impl Nominal {
             return Err(StudyError::Nominal {
                 file,
                 message: format!("leg {} is not supported by studies (legs 1 and 2)", cfg.leg),
-            });
-        }
-        if cfg.controls.alpha_floor != crate::config::AlphaFloorMode::Penalty {
-            return Err(StudyError::Nominal {
-                file,
-                message: ALPHA_FLOOR_UNSUPPORTED.into(),
             });
         }
         let (setup, summary) = legs::solve_config_with_setup(cfg, &mut ())?;
@@ -136,13 +126,6 @@ impl Nominal {
         solve_wall_s: f64,
         file: String,
     ) -> Result<Nominal, StudyError> {
-        if p.alpha_floor != legs::problem::AlphaFloor::Penalty {
-            // the replay (and the closed loop) fly the penalty form's control law
-            return Err(StudyError::Nominal {
-                file,
-                message: ALPHA_FLOOR_UNSUPPORTED.into(),
-            });
-        }
         let template = LegTemplate::of(p);
         let leg = template.build();
         let mut sweep = Sweep::new(&leg);

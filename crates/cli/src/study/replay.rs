@@ -25,7 +25,7 @@ use serde::Serialize;
 
 use super::dispersion::Sample;
 use crate::legs::LegProblem;
-use crate::legs::problem::N;
+use crate::legs::problem::{AlphaFloor, N};
 
 /// Step limit of one forward integration.
 pub const MAX_STEPS: usize = 10_000_000;
@@ -77,6 +77,7 @@ pub struct LegTemplate {
     q_hold: [f64; 2],
     control_scales: [f64; 2],
     alpha_min_rad: Option<f64>,
+    alpha_floor: AlphaFloor,
 }
 
 impl LegTemplate {
@@ -99,6 +100,7 @@ impl LegTemplate {
             q_hold: p.q_hold,
             control_scales: p.control_scales,
             alpha_min_rad: p.alpha_min_rad,
+            alpha_floor: p.alpha_floor,
         }
     }
 
@@ -122,6 +124,7 @@ impl LegTemplate {
         p.q_hold = self.q_hold;
         p.control_scales = self.control_scales;
         p.alpha_min_rad = self.alpha_min_rad;
+        p.alpha_floor = self.alpha_floor;
         p
     }
 }
@@ -437,6 +440,21 @@ impl<'a> Replay<'a> {
         k * self.leg.q_and_grad(x).0
     }
 
+    /// The Q-hold loop's alpha command term `k_p (Q_true - Q_D) + k_d dQ_true/dt` [rad] at `x`
+    /// with the model rates `f7` there (0 without the loop): the leg's loop sensing the true
+    /// dynamic pressure.
+    #[inline]
+    fn q_hold_true(&self, x: &[f64], k: f64, dk: f64, x7: &State7, f7: &State7) -> f64 {
+        let l = self.leg;
+        if !l.q_hold_on() {
+            return 0.0;
+        }
+        let q = l.q_and_grad(x).0;
+        let qt = k * q;
+        let qdt = k * qdot7_of_rates(&self.model, x7, f7) + dk * f7[0] * q;
+        l.q_hold[0] * (qt - l.q_d_psf) + l.q_hold[1] * qdt
+    }
+
     /// True dQ/dt [psf/s] (a function of the augmented state).
     pub(crate) fn qdot_true(&self, x: &[f64]) -> f64 {
         let (k, dk) = self.set_density(x);
@@ -471,15 +489,9 @@ impl Problem for Replay<'_> {
         let f7 = self.model.f(&x7, &u7, &mut self.ctx.borrow_mut());
         f[..7].copy_from_slice(f7.as_slice());
         let l = self.leg;
-        let hold = if l.q_hold_on() {
-            let q = self.leg.q_and_grad(x).0;
-            let qt = k * q;
-            let qdt = k * qdot7_of_rates(&self.model, &x7, &f7) + dk * f7[0] * q;
-            l.q_hold[0] * (qt - l.q_d_psf) + l.q_hold[1] * qdt
-        } else {
-            0.0
-        };
-        f[7] = (u[1] + hold - x[7]) / l.lag_s;
+        let hold = self.q_hold_true(x, k, dk, &x7, &f7);
+        // the leg's own alpha control law (lag, and the command floor when configured)
+        f[7] = l.alpha_lag_rate(u[1] + hold, x[7]).0;
         f[8] = (u[0] - x[8]) / l.lag_s;
     }
     /// The leg's analytic Jacobians over the dispersed model at the ratio in force, plus the
@@ -490,7 +502,7 @@ impl Problem for Replay<'_> {
         &self,
         _t: f64,
         x: &[f64],
-        _u: &[f64],
+        u: &[f64],
         _phase: usize,
         fx: &mut [f64],
         fu: &mut [f64],
@@ -515,15 +527,23 @@ impl Problem for Replay<'_> {
             fx[r * n + 8] = e.fu[(r, 0)];
         }
         let l = self.leg;
+        // the command floor's slope (exactly 1 in the penalty form and where the floor is
+        // inactive, so the products are the unfloored ones; 0 where it clamps)
+        let d = if l.alpha_floor == AlphaFloor::Penalty {
+            1.0
+        } else {
+            l.floored_command(u[1] + self.q_hold_true(x, k, dk, &x7, &e.f))
+                .1
+        };
         fx[7 * n + 7] = -1.0 / l.lag_s;
         if l.q_hold_on() {
             let g = self.true_q_grads(x, k, dk, &e, &fk);
             for j in 0..n {
-                fx[7 * n + j] += (l.q_hold[0] * g.0[j] + l.q_hold[1] * g.1[j]) / l.lag_s;
+                fx[7 * n + j] += d * (l.q_hold[0] * g.0[j] + l.q_hold[1] * g.1[j]) / l.lag_s;
             }
         }
         fx[8 * n + 8] = -1.0 / l.lag_s;
-        fu[7 * m + 1] = 1.0 / l.lag_s;
+        fu[7 * m + 1] = d / l.lag_s;
         fu[8 * m] = 1.0 / l.lag_s;
     }
     fn running_cost_gradients(
