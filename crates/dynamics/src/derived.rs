@@ -133,9 +133,16 @@ pub fn qdot7_of_eval<V: VehicleModel>(
 pub fn qdot7_of_rates<V: VehicleModel>(model: &Model7<V>, x: &State7, f: &State7) -> f64 {
     let o = &model.options;
     let at = o.atmosphere.eval(x[0] - o.planet.r_ref_ft);
+    qdot7_of_air(x, f, at.density_slug_ft3, at.drho_dh)
+}
+
+/// [`qdot7_of_rates`] with the density `rho` \[slug/ft^3\] and its altitude slope `drho_dh`
+/// \[slug/ft^4\] at `x` given (from [`crate::model7::Model7::f_and_air`]): the same bits.
+#[inline]
+pub fn qdot7_of_air(x: &State7, f: &State7, rho: f64, drho_dh: f64) -> f64 {
     let vv = x[3] * x[3] + x[4] * x[4] + x[5] * x[5];
     let vvd = x[3] * f[3] + x[4] * f[4] + x[5] * f[5];
-    0.5 * at.drho_dh * f[0] * vv + at.density_slug_ft3 * vvd
+    0.5 * drho_dh * f[0] * vv + rho * vvd
 }
 
 /// Derived quantities at one point of a 7-state history.

@@ -82,26 +82,59 @@ pub struct Perturbation {
     grid: Option<Grid>,
 }
 
-/// A uniform grid of the modes' sum: (value, derivative) at `x0 + i h`.
+/// A uniform grid of the modes' sum: on each cell `[x0 + i h, x0 + (i + 1) h]` the cubic
+/// Hermite interpolant through the knots' exact values and slopes, stored as its power-basis
+/// coefficients in `t = (x - x0)/h - i`:
+/// `c0 = y0`, `c1 = h m0`, `c2 = 3 (y1 - y0) - h (2 m0 + m1)`, `c3 = 2 (y0 - y1) + h (m0 + m1)`
+/// (the Hermite basis expanded), so a value is three fused steps of Horner's rule and the
+/// derivative `(c1 + t (2 c2 + 3 t c3)) / h` two.
 #[derive(Debug, Clone, PartialEq)]
 struct Grid {
     x0: f64,
-    h: f64,
     inv_h: f64,
-    knots: Vec<(f64, f64)>,
+    /// Number of cells, as a float (the range test of `cell`).
+    cells: f64,
+    coef: Vec<[f64; 4]>,
 }
 
 impl Grid {
-    /// The cubic Hermite value on cell `i` at `t` in `[0, 1]` from the knots' values and
-    /// slopes.
+    /// The cubic Hermite through `(y0, m0)`, `(y1, m1)` at the ends of a cell of width `h`.
+    fn cell_cubic((y0, m0): (f64, f64), (y1, m1): (f64, f64), h: f64) -> [f64; 4] {
+        let (hm0, hm1) = (h * m0, h * m1);
+        [
+            y0,
+            hm0,
+            3.0 * (y1 - y0) - 2.0 * hm0 - hm1,
+            2.0 * (y0 - y1) + hm0 + hm1,
+        ]
+    }
+
+    /// The cell `(i, t)` of `x`, `t` in `[0, 1)`; `None` off the grid.
+    #[inline(always)]
+    fn cell(&self, x: f64) -> Option<(usize, f64)> {
+        let u = (x - self.x0) * self.inv_h;
+        if u >= 0.0 && u < self.cells {
+            // SAFETY: `0 <= u < cells <= u32::MAX` (`tabulate` refuses more cells), so its
+            // truncation is in range of u32 (no saturating conversion, no libm `trunc`)
+            let i: u32 = unsafe { u.to_int_unchecked() };
+            Some((i as usize, u - f64::from(i)))
+        } else {
+            None
+        }
+    }
+
+    /// The value on cell `i` at `t`.
     #[inline(always)]
     fn value(&self, i: usize, t: f64) -> f64 {
-        let ((y0, m0), (y1, m1)) = (self.knots[i], self.knots[i + 1]);
-        let (t2, t3) = (t * t, t * t * t);
-        (2.0 * t3 - 3.0 * t2 + 1.0) * y0
-            + (t3 - 2.0 * t2 + t) * self.h * m0
-            + (3.0 * t2 - 2.0 * t3) * y1
-            + (t3 - t2) * self.h * m1
+        let c = &self.coef[i];
+        c[0] + t * (c[1] + t * (c[2] + t * c[3]))
+    }
+
+    /// The derivative (per unit of the argument) on cell `i` at `t`.
+    #[inline(always)]
+    fn slope(&self, i: usize, t: f64) -> f64 {
+        let c = &self.coef[i];
+        (c[1] + t * (2.0 * c[2] + t * (3.0 * c[3]))) * self.inv_h
     }
 }
 
@@ -144,7 +177,7 @@ impl Perturbation {
             return self;
         }
         let n = ((hi - lo) / step).ceil() as usize;
-        if n + 1 > max_knots {
+        if n + 1 > max_knots || n >= u32::MAX as usize {
             return self;
         }
         let h = (hi - lo) / n as f64;
@@ -160,11 +193,15 @@ impl Perturbation {
                 (s, c) = (s * cr + c * sr, c * cr - s * sr);
             }
         }
+        let coef = knots
+            .windows(2)
+            .map(|w| Grid::cell_cubic(w[0], w[1], h))
+            .collect();
         self.grid = Some(Grid {
             x0: lo,
-            h,
             inv_h: 1.0 / h,
-            knots,
+            cells: n as f64,
+            coef,
         });
         self
     }
@@ -191,13 +228,8 @@ impl Perturbation {
     #[inline(always)]
     fn grid_cell(&self, x: f64) -> Option<(&Grid, usize, f64)> {
         let g = self.grid.as_ref()?;
-        let u = (x - g.x0) * g.inv_h;
-        if u >= 0.0 && u < (g.knots.len() - 1) as f64 {
-            let i = u as usize;
-            Some((g, i, u - i as f64))
-        } else {
-            None
-        }
+        let (i, t) = g.cell(x)?;
+        Some((g, i, t))
     }
 
     /// Value and derivative at `x`.
@@ -207,12 +239,7 @@ impl Perturbation {
             return (self.constant, 0.0);
         }
         if let Some((g, i, t)) = self.grid_cell(x) {
-            let ((y0, m0), (y1, m1)) = (g.knots[i], g.knots[i + 1]);
-            let t2 = t * t;
-            let d = (6.0 * t2 - 6.0 * t) * (y0 - y1) * g.inv_h
-                + (3.0 * t2 - 4.0 * t + 1.0) * m0
-                + (3.0 * t2 - 2.0 * t) * m1;
-            return (self.constant + g.value(i, t), d);
+            return (self.constant + g.value(i, t), g.slope(i, t));
         }
         let (v, d) = self.modes_sum(x);
         (self.constant + v, d)

@@ -19,7 +19,7 @@
 //! gives the same bits (the rocket adds to `T_x` as before, `T_up = 0`, and `M_T = 0`; proof in
 //! `tests/propulsion_alpha.rs`).
 
-use crate::atmosphere::Atmosphere;
+use crate::atmosphere::{Atmosphere, AtmosphereState};
 use crate::eom::{Scalar, dpart};
 use crate::model7::ModelOptions;
 use crate::units::G0_FT_S2;
@@ -57,7 +57,12 @@ pub(crate) struct Air<D> {
 /// Atmosphere lifted to the scalar `D` (first order in r), speed, Q and Mach.
 #[inline]
 pub(crate) fn air<D: Scalar>(atm: &Atmosphere, r_ref: f64, r: D, v1: D, v2: D, v3: D) -> Air<D> {
-    let at = atm.eval(r.re() - r_ref);
+    air_of(&atm.eval(r.re() - r_ref), r, v1, v2, v3)
+}
+
+/// [`air`] from the atmosphere's state `at` at the altitude of `r`.
+#[inline]
+pub(crate) fn air_of<D: Scalar>(at: &AtmosphereState, r: D, v1: D, v2: D, v3: D) -> Air<D> {
     let dr = dpart(r);
     let rho = D::from(at.density_slug_ft3) + dr * at.drho_dh;
     let drho = D::from(at.drho_dh) + dr * at.d2rho_dh2;

@@ -25,7 +25,7 @@ use crate::EvalContext;
 use crate::atmosphere::Atmosphere;
 use crate::eom::{Scalar, dpart, translational, translational_partials};
 use crate::forces::{
-    Air, EngineD, Engines, G, Idx, air, air_grad, comb, engine_generic, engine_grad,
+    Air, EngineD, Engines, G, Idx, air, air_grad, air_of, comb, engine_generic, engine_grad,
     forces_generic_with, forces_grad,
 };
 use crate::planet::Planet;
@@ -107,6 +107,19 @@ pub struct Eval7 {
     pub trim: Option<TrimResult>,
 }
 
+/// The air data of one evaluation of [`Model7::f`] ([`Model7::f_and_air`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AirData {
+    /// Model-atmosphere density at the state's altitude \[slug/ft^3\].
+    pub density_slug_ft3: f64,
+    /// Its altitude slope d rho / dh \[slug/ft^4\].
+    pub drho_dh: f64,
+    /// Dynamic pressure `rho V^2 / 2` \[psf\].
+    pub q_psf: f64,
+    /// Mach number \[-\].
+    pub mach: f64,
+}
+
 /// The seven-state trimmed model over a vehicle `V`.
 #[derive(Debug, Clone)]
 pub struct Model7<V> {
@@ -161,7 +174,7 @@ impl<V: VehicleModel> Model7<V> {
     /// lifted with their partials; the trim is solved at the real parts and its derivative
     /// enters through one implicit-function (Newton) correction, Eq V.141.
     pub fn f_generic<D: Scalar>(&self, x: &[D; 7], u: &[D; 3], ctx: &mut EvalContext) -> [D; 7] {
-        self.f_with(x, u, TrimOutput::Full, ctx)
+        self.f_with(x, u, TrimOutput::Full, ctx).0
     }
 
     /// [`Model7::f_generic`]; `TrimOutput::Values` (for `D = f64` only, whose dual parts are
@@ -174,11 +187,20 @@ impl<V: VehicleModel> Model7<V> {
         u: &[D; 3],
         output: TrimOutput,
         ctx: &mut EvalContext,
-    ) -> [D; 7] {
+    ) -> ([D; 7], Air<D>) {
         let o = &self.options;
         let [r, _lon, lat, v1, v2, v3, m] = *x;
         let [ua, ur, alpha] = *u;
-        let air = air(&o.atmosphere, o.planet.r_ref_ft, r, v1, v2, v3);
+        // the values path (f alone) evaluates the atmosphere without its per-thread memory:
+        // its next question is at another altitude (the memory serves the several lookups of
+        // one Jacobian evaluation); the same values either way
+        let h = r.re() - o.planet.r_ref_ft;
+        let at = if output == TrimOutput::Values {
+            o.atmosphere.eval_uncached(h)
+        } else {
+            o.atmosphere.eval(h)
+        };
+        let air = air_of(&at, r, v1, v2, v3);
         let sc = alpha.re().sin_cos();
         let (aero, delta, engine) = self.aero_trim_generic(&air, alpha, sc, m, ua, output, ctx);
         // with zero dual parts (Values) the forces reuse the trim's sin and cos of alpha
@@ -208,7 +230,7 @@ impl<V: VehicleModel> Model7<V> {
             fv[2] / m + gd,
             o.planet.omega_rad_s,
         );
-        [t[0], t[1], t[2], t[3], t[4], t[5], mdot]
+        ([t[0], t[1], t[2], t[3], t[4], t[5], mdot], air)
     }
 
     /// The elevon deflection of [`Model7::f_generic`] \[rad\] as a scalar `D`: solved at the real
@@ -297,9 +319,27 @@ impl<V: VehicleModel> Model7<V> {
 
     /// f(x, u) [Eq V.70].
     pub fn f(&self, x: &State7, u: &Control7, ctx: &mut EvalContext) -> State7 {
+        self.f_and_air(x, u, ctx).0
+    }
+
+    /// [`Model7::f`] and the air data it was computed with (density, its altitude slope,
+    /// dynamic pressure, Mach number at the state): a caller that needs them too (the legs'
+    /// dynamic-pressure hold) takes them from here instead of asking the atmosphere again.
+    /// The same bits as [`Model7::f`] and as the atmosphere's values at `x`.
+    #[inline]
+    pub fn f_and_air(&self, x: &State7, u: &Control7, ctx: &mut EvalContext) -> (State7, AirData) {
         let xa: [f64; 7] = (*x).into();
         let ua: [f64; 3] = (*u).into();
-        State7::from(self.f_with(&xa, &ua, TrimOutput::Values, ctx))
+        let (f, air) = self.f_with(&xa, &ua, TrimOutput::Values, ctx);
+        (
+            State7::from(f),
+            AirData {
+                density_slug_ft3: air.rho,
+                drho_dh: air.drho,
+                q_psf: air.q,
+                mach: air.mach,
+            },
+        )
     }
 
     /// f, f_x and f_u with analytic partials (appendix B) in one pass.

@@ -66,9 +66,9 @@
 use std::cell::RefCell;
 
 use hsv_dynamics::EvalContext;
-use hsv_dynamics::derived::{qdot7, qdot7_of_eval, qdot7_of_rates};
+use hsv_dynamics::derived::{qdot7, qdot7_of_air, qdot7_of_eval};
 use hsv_dynamics::heating::{HeatModel, Heating};
-use hsv_dynamics::model7::{Control7, Eval7, Model7, State7};
+use hsv_dynamics::model7::{AirData, Control7, Eval7, Model7, State7};
 use hsv_dynamics::units::G0_FT_S2;
 use hsv_dynamics::vehicle::Vehicle;
 use hsv_tpbvp::{Problem, Scales};
@@ -377,10 +377,37 @@ impl LegProblem {
         if !self.q_hold_on() {
             return 0.0;
         }
+        self.q_hold_of_air(x, f7, &self.air_at(x))
+    }
+
+    /// [`LegProblem::q_hold`] with the air data at `x` given (from
+    /// [`Model7::f_and_air`](hsv_dynamics::model7::Model7::f_and_air), the evaluation that
+    /// gave `f7`): the same bits, without asking the atmosphere again.
+    #[inline]
+    pub fn q_hold_of_air(&self, x: &[f64], f7: &State7, air: &AirData) -> f64 {
+        if !self.q_hold_on() {
+            return 0.0;
+        }
         let x7 = State7::from_column_slice(&x[..7]);
-        let (q, _) = self.q_and_grad(x);
         let (q_ref, _) = self.q_ref_and_grad(x);
-        self.q_hold[0] * (q - q_ref) + self.q_hold[1] * qdot7_of_rates(&self.model, &x7, f7)
+        let qd = qdot7_of_air(&x7, f7, air.density_slug_ft3, air.drho_dh);
+        self.q_hold[0] * (air.q_psf - q_ref) + self.q_hold[1] * qd
+    }
+
+    /// The model atmosphere's air data at `x` (the values [`Model7::f_and_air`] reports
+    /// there, bit for bit).
+    ///
+    /// [`Model7::f_and_air`]: hsv_dynamics::model7::Model7::f_and_air
+    pub fn air_at(&self, x: &[f64]) -> AirData {
+        let o = &self.model.options;
+        let at = o.atmosphere.eval(x[0] - o.planet.r_ref_ft);
+        let vv = x[3] * x[3] + x[4] * x[4] + x[5] * x[5];
+        AirData {
+            density_slug_ft3: at.density_slug_ft3,
+            drho_dh: at.drho_dh,
+            q_psf: at.density_slug_ft3 * vv * 0.5,
+            mach: vv.sqrt() / at.speed_of_sound_ft_s,
+        }
     }
 
     /// `g(x)` of [`LegProblem::q_hold`] and its gradient over the augmented
@@ -539,9 +566,11 @@ impl Problem for LegProblem {
     }
     fn dynamics(&self, _t: f64, x: &[f64], u: &[f64], _phase: usize, f: &mut [f64]) {
         let (x7, u7) = Self::split(x);
-        let f7 = self.model.f(&x7, &u7, &mut self.ctx.borrow_mut());
+        let (f7, air) = self.model.f_and_air(&x7, &u7, &mut self.ctx.borrow_mut());
         f[..7].copy_from_slice(f7.as_slice());
-        f[7] = self.alpha_lag_rate(u[1] + self.q_hold(x, &f7), x[7]).0;
+        f[7] = self
+            .alpha_lag_rate(u[1] + self.q_hold_of_air(x, &f7, &air), x[7])
+            .0;
         f[8] = (u[0] - x[8]) / self.lag_s;
     }
     fn dynamics_jacobians(

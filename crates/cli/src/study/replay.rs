@@ -15,9 +15,9 @@
 use std::cell::RefCell;
 
 use hsv_dynamics::EvalContext;
-use hsv_dynamics::derived::{qdot7, qdot7_of_eval, qdot7_of_rates};
+use hsv_dynamics::derived::{qdot7, qdot7_of_air, qdot7_of_eval};
 use hsv_dynamics::dispersion::{Dispersed, Perturbation, density_ratio_partial};
-use hsv_dynamics::model7::{Control7, Model7, State7};
+use hsv_dynamics::model7::{AirData, Control7, Model7, State7};
 use hsv_dynamics::units::G0_FT_S2;
 use hsv_dynamics::vehicle::Vehicle;
 use hsv_tpbvp::{ControlHistory, Method, Problem, Scales, Sweep};
@@ -440,18 +440,18 @@ impl<'a> Replay<'a> {
         k * self.leg.q_and_grad(x).0
     }
 
-    /// The Q-hold loop's alpha command term `k_p (Q_true - Q_D) + k_d dQ_true/dt` [rad] at `x`
-    /// with the model rates `f7` there (0 without the loop): the leg's loop sensing the true
+    /// The Q-hold loop's alpha command term `k_p (Q_true - Q_D) + k_d dQ_true/dt` [rad] at `x7`
+    /// with the model rates `f7` and air data `air` there (0 without the loop): the leg's loop sensing the true
     /// dynamic pressure.
     #[inline]
-    fn q_hold_true(&self, x: &[f64], k: f64, dk: f64, x7: &State7, f7: &State7) -> f64 {
+    fn q_hold_true(&self, k: f64, dk: f64, x7: &State7, f7: &State7, air: &AirData) -> f64 {
         let l = self.leg;
         if !l.q_hold_on() {
             return 0.0;
         }
-        let q = l.q_and_grad(x).0;
+        let q = air.q_psf;
         let qt = k * q;
-        let qdt = k * qdot7_of_rates(&self.model, x7, f7) + dk * f7[0] * q;
+        let qdt = k * qdot7_of_air(x7, f7, air.density_slug_ft3, air.drho_dh) + dk * f7[0] * q;
         l.q_hold[0] * (qt - l.q_d_psf) + l.q_hold[1] * qdt
     }
 
@@ -486,10 +486,10 @@ impl Problem for Replay<'_> {
     fn dynamics(&self, _t: f64, x: &[f64], u: &[f64], _phase: usize, f: &mut [f64]) {
         let (k, dk) = self.set_density(x);
         let (x7, u7) = Self::split(x);
-        let f7 = self.model.f(&x7, &u7, &mut self.ctx.borrow_mut());
+        let (f7, air) = self.model.f_and_air(&x7, &u7, &mut self.ctx.borrow_mut());
         f[..7].copy_from_slice(f7.as_slice());
         let l = self.leg;
-        let hold = self.q_hold_true(x, k, dk, &x7, &f7);
+        let hold = self.q_hold_true(k, dk, &x7, &f7, &air);
         // the leg's own alpha control law (lag, and the command floor when configured)
         f[7] = l.alpha_lag_rate(u[1] + hold, x[7]).0;
         f[8] = (u[0] - x[8]) / l.lag_s;
@@ -532,7 +532,7 @@ impl Problem for Replay<'_> {
         let d = if l.alpha_floor == AlphaFloor::Penalty {
             1.0
         } else {
-            l.floored_command(u[1] + self.q_hold_true(x, k, dk, &x7, &e.f))
+            l.floored_command(u[1] + self.q_hold_true(k, dk, &x7, &e.f, &l.air_at(x)))
                 .1
         };
         fx[7 * n + 7] = -1.0 / l.lag_s;
