@@ -538,6 +538,10 @@ impl<V: VehicleModel> VehicleModel for Dispersed<V> {
     fn mass_properties(&self, mass_lbm: f64) -> MassProperties {
         self.inner.mass_properties(mass_lbm)
     }
+    #[inline]
+    fn x_cg(&self, mass_lbm: f64) -> (f64, f64) {
+        self.inner.x_cg(mass_lbm)
+    }
     fn is_smooth(&self) -> bool {
         self.inner.is_smooth()
     }

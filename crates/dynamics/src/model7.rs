@@ -258,10 +258,10 @@ impl<V: VehicleModel> Model7<V> {
     ) -> (Option<Aero>, D, Option<EngineD<D>>) {
         let o = &self.options;
         let engine = engine_generic(&self.vehicle, o.engines, air, ua, alpha, &mut ctx.log);
-        let mp = self.vehicle.mass_properties(m.re() * G0_FT_S2);
+        let (x_cg_ft, dx_cg_dm) = self.vehicle.x_cg(m.re() * G0_FT_S2);
         let re = self.vehicle.reference();
         let c_ref = re.c_ref_ft;
-        let xcg = D::from(mp.x_cg_ft) + dpart(m) * (mp.dx_cg_dm * G0_FT_S2);
+        let xcg = D::from(x_cg_ft) + dpart(m) * (dx_cg_dm * G0_FT_S2);
         let k = xcg / c_ref;
         let aero;
         let delta: D;

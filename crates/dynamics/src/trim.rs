@@ -23,7 +23,14 @@
 //! flops) instead of table evaluations, and the basic coefficients are not evaluated at all
 //! (values path); elsewhere (no cubics, delta_e beyond the table, Mach or alpha out of range)
 //! the iterates evaluate [`VehicleModel::aero_delta`]. The cubics equal the tables to rounding
-//! (the solutions agree to ~1e-15 rad, `tests/trim_cubic.rs`).
+//! (the solutions agree to ~1e-15 rad, `tests/trim_cubic.rs`). An iterate on the current cell
+//! is evaluated inline in the Newton loop (no call, no `Option` layers); fetching a cell (once
+//! per solve, typically: the warm start's) and the table fallback are out of line. The cell
+//! set-up contracts the three coefficients (not the folded `g` alone: CL and CD are needed at
+//! the solution, and the contraction is linear, so folding first would save only the two
+//! extra cubic builds); its cost is the Mach and alpha cell searches and Hermite weights and
+//! one AVX2 contraction of the three coefficients, which also builds their cubics
+//! ([`hsv_tables::MultiTable::last_axis_cubic`]).
 //!
 //! The trim derivative of Eq V.141 is, equivalently, the implicit-function derivative
 //! `d delta_e / d z = -(dg/dz) / (dg/d delta_e)` for `z` in (M, alpha, k): the seed's
@@ -109,9 +116,10 @@ fn moment(a: &AeroDelta, k: f64, s: f64, c: f64) -> f64 {
 /// `g(delta_e)` and its slope `dg/d delta_e`. Where the vehicle gives the coefficients of the
 /// delta_e cell as cubics ([`VehicleModel::aero_cell`]), `g` is folded into ONE cubic per
 /// cell (`G_j = Cm_j + k (CD_j sin(alpha) + CL_j cos(alpha))`, plus `Cm_T` in `G_0`), so an
-/// iterate is a Horner evaluation of it and of its derivative; the cell is fetched again
-/// when an iterate leaves it. Elsewhere (no cubics, delta_e beyond the table, Mach or alpha
-/// out of range) each iterate evaluates [`VehicleModel::aero_delta`].
+/// iterate on the current cell is an inlined Horner evaluation of it and of its derivative
+/// (no call, no table); the cell is fetched again (out of line) when an iterate leaves it.
+/// Elsewhere (no cubics, delta_e beyond the table, Mach or alpha out of range) each iterate
+/// evaluates [`VehicleModel::aero_delta`].
 struct Iterates<'a, V: ?Sized> {
     vehicle: &'a V,
     /// [`VehicleModel::aero_basic`] (`full`) or [`VehicleModel::aero_basic_values`] at
@@ -125,11 +133,25 @@ struct Iterates<'a, V: ?Sized> {
     c: f64,
     cm_engine: f64,
     section: ElevonSection,
-    /// The current cell and its folded cubic `G`.
-    cell: Option<(AeroCell, [f64; 4])>,
+    /// The current cell ([`NO_CELL`] before the first fetch: no coordinate lies on it).
+    cell: AeroCell,
+    /// Its folded cubic `G`.
+    g: [f64; 4],
+    /// `cell.inv_h * cell.scale`: d t / d delta_e.
+    dt: f64,
     /// Residual evaluations so far.
     evals: u32,
 }
+
+/// The empty cell the iterates start from: `lo > hi`, so [`AeroCell::coordinate`] holds no
+/// point (a NaN neither).
+const NO_CELL: AeroCell = AeroCell {
+    lo: f64::INFINITY,
+    hi: f64::NEG_INFINITY,
+    inv_h: 0.0,
+    scale: 1.0,
+    coef: [[0.0; 4]; 3],
+};
 
 impl<V: VehicleModel + ?Sized> Iterates<'_, V> {
     /// The basic part (evaluated on the first call; its out-of-range records in `log`).
@@ -146,15 +168,16 @@ impl<V: VehicleModel + ?Sized> Iterates<'_, V> {
         self.basic.flatten()
     }
 
-    /// The table coordinate of `d` on its cell, fetching and folding the cell when `d` is
-    /// not on the current one; `None` where the vehicle has no cubic at `d`.
-    #[inline]
-    fn locate(&mut self, d: f64) -> Option<f64> {
-        if let Some((q, _)) = &self.cell
-            && let Some(x) = q.coordinate(d)
-        {
-            return Some(x);
-        }
+    /// The table coordinate of `d` if it lies on the current cell.
+    #[inline(always)]
+    fn on_cell(&self, d: f64) -> Option<f64> {
+        self.cell.coordinate(d)
+    }
+
+    /// Fetch and fold the cell holding `d`; its table coordinate, or `None` (current cell
+    /// kept) where the vehicle has no cubic at `d`.
+    #[inline(always)]
+    fn fetch(&mut self, d: f64) -> Option<f64> {
         let q = self
             .vehicle
             .aero_cell(self.mach, self.alpha, d, &mut self.section)?;
@@ -165,21 +188,38 @@ impl<V: VehicleModel + ?Sized> Iterates<'_, V> {
         if self.cm_engine != 0.0 {
             g[0] += self.cm_engine;
         }
-        self.cell = Some((q, g));
+        self.dt = q.inv_h * q.scale;
+        self.cell = q;
+        self.g = g;
         Some(x)
     }
 
-    /// `(g, dg/d delta_e)` at `d` (one evaluation; out-of-range records in `log`).
-    #[inline]
+    /// `(G, dG/d delta_e)` of the current cell at its table coordinate `x`.
+    #[inline(always)]
+    fn horner(&self, x: f64) -> (f64, f64) {
+        let g = &self.g;
+        let t = (x - self.cell.lo) * self.cell.inv_h;
+        let v = g[0] + t * (g[1] + t * (g[2] + t * g[3]));
+        let dv = (g[1] + t * (2.0 * g[2] + t * (3.0 * g[3]))) * self.dt;
+        (v, dv)
+    }
+
+    /// `(g, dg/d delta_e)` at `d` (one evaluation; out-of-range records in `log`): on the
+    /// current cell inline, otherwise [`Iterates::residual_off_cell`].
+    #[inline(always)]
     fn residual(&mut self, d: f64, log: &mut OutOfRangeLog) -> (f64, f64) {
         self.evals += 1;
-        if let Some(x) = self.locate(d)
-            && let Some((q, g)) = &self.cell
-        {
-            let t = (x - q.lo) * q.inv_h;
-            let v = g[0] + t * (g[1] + t * (g[2] + t * g[3]));
-            let dv = (g[1] + t * (2.0 * g[2] + t * (3.0 * g[3]))) * (q.inv_h * q.scale);
-            return (v, dv);
+        match self.on_cell(d) {
+            Some(x) => self.horner(x),
+            None => self.residual_off_cell(d, log),
+        }
+    }
+
+    /// [`Iterates::residual`] off the current cell: on the cell holding `d`, or the tables.
+    #[inline(never)]
+    fn residual_off_cell(&mut self, d: f64, log: &mut OutOfRangeLog) -> (f64, f64) {
+        if let Some(x) = self.fetch(d) {
+            return self.horner(x);
         }
         let b = self.basic(log);
         let a =
@@ -199,11 +239,19 @@ impl<V: VehicleModel + ?Sized> Iterates<'_, V> {
 
     /// The coefficients and delta_e partials at `d` as the iterates see them (the cell's
     /// cubics, or the tables; not counted, the evaluation itself records nothing).
+    #[inline]
     fn aero(&mut self, d: f64, log: &mut OutOfRangeLog) -> AeroDelta {
-        if let Some(x) = self.locate(d)
-            && let Some((q, _)) = &self.cell
-        {
-            return q.eval(x);
+        if let Some(x) = self.on_cell(d) {
+            return self.cell.eval(x);
+        }
+        self.aero_off_cell(d, log)
+    }
+
+    /// [`Iterates::aero`] off the current cell.
+    #[inline(never)]
+    fn aero_off_cell(&mut self, d: f64, log: &mut OutOfRangeLog) -> AeroDelta {
+        if let Some(x) = self.fetch(d) {
+            return self.cell.eval(x);
         }
         let b = self.basic(log);
         let mut scratch = OutOfRangeLog::new();
@@ -221,10 +269,17 @@ impl<V: VehicleModel + ?Sized> Iterates<'_, V> {
     /// tables' complete partials (their Mach and alpha partials, Cmq), carrying the values and
     /// delta_e partials of `a`, so that [`TrimOutput::Full`] and [`TrimOutput::Values`] return
     /// the same values bit for bit; otherwise `a` alone.
+    #[inline]
     fn finish(&self, d: f64, a: &AeroDelta, full: bool) -> Aero {
         if !full {
             return a.to_aero();
         }
+        self.finish_full(d, a)
+    }
+
+    /// [`Iterates::finish`] with `full`.
+    #[inline(never)]
+    fn finish_full(&self, d: f64, a: &AeroDelta) -> Aero {
         let mut scratch = OutOfRangeLog::new();
         let mut f = self.vehicle.aero_with_basic(
             self.basic.flatten().as_ref(),
@@ -327,10 +382,9 @@ pub(crate) fn trim_elevon_sc<V: VehicleModel + ?Sized>(
     let full = output == TrimOutput::Full;
     // Full needs the basic part's partials at the solution: evaluated first, as before;
     // Values evaluates it only if an iterate falls back on the tables
-    let basic = full.then(|| vehicle.aero_basic(mach, alpha, log));
     let mut it = Iterates {
         vehicle,
-        basic,
+        basic: None,
         full,
         mach,
         alpha,
@@ -339,9 +393,14 @@ pub(crate) fn trim_elevon_sc<V: VehicleModel + ?Sized>(
         c,
         cm_engine,
         section: ElevonSection::default(),
-        cell: None,
+        cell: NO_CELL,
+        g: [0.0; 4],
+        dt: 0.0,
         evals: 0,
     };
+    if full {
+        it.basic = Some(vehicle.aero_basic(mach, alpha, log));
+    }
     let mut eval = |d: f64, log: &mut OutOfRangeLog| it.residual(d, log);
     let one_deg = 1.0f64.to_radians();
     let mut d0 = warm.clamp(lo, hi);

@@ -113,6 +113,13 @@ pub trait VehicleModel {
     }
     /// Mass properties at mass `mass_lbm` \[lbm\] (derivatives per lbm).
     fn mass_properties(&self, mass_lbm: f64) -> MassProperties;
+    /// The c.g. position of [`VehicleModel::mass_properties`] alone: `(x_cg_ft, dx_cg/dm)`
+    /// \[ft, ft/lbm\], the same bits (the 7-state model needs no inertia).
+    #[inline]
+    fn x_cg(&self, mass_lbm: f64) -> (f64, f64) {
+        let mp = self.mass_properties(mass_lbm);
+        (mp.x_cg_ft, mp.dx_cg_dm)
+    }
     /// True when every function is C-infinity (analytic data); false for interpolated tables
     /// (C1 at their knots), which the finite-difference checks treat with smaller steps.
     fn is_smooth(&self) -> bool {
@@ -211,6 +218,10 @@ impl VehicleModel for Vehicle {
     fn mass_properties(&self, mass_lbm: f64) -> MassProperties {
         Vehicle::mass_properties(self, mass_lbm)
     }
+    #[inline]
+    fn x_cg(&self, mass_lbm: f64) -> (f64, f64) {
+        Vehicle::x_cg(self, mass_lbm)
+    }
 }
 
 impl<T: VehicleModel + ?Sized> VehicleModel for &T {
@@ -285,6 +296,10 @@ impl<T: VehicleModel + ?Sized> VehicleModel for &T {
     }
     fn mass_properties(&self, mass_lbm: f64) -> MassProperties {
         (**self).mass_properties(mass_lbm)
+    }
+    #[inline]
+    fn x_cg(&self, mass_lbm: f64) -> (f64, f64) {
+        (**self).x_cg(mass_lbm)
     }
     fn is_smooth(&self) -> bool {
         (**self).is_smooth()

@@ -1,7 +1,10 @@
 //! Criterion benches: {1-D, 2-D, 3-D, 4-D} x {value, value+gradient} x
 //! {uniform, non-uniform} x {hsv, interpn}, plus a batch of 1e5 points, plus
 //! `multi/*`: 3 variables on one 2-D / 3-D grid, value+gradient, one
-//! `MultiTable` call versus 3 `Table` calls per point (every scheme).
+//! `MultiTable` call versus 3 `Table` calls per point (every scheme), plus
+//! `engine/*`: two 3-D tables with a degenerate last axis on the winged-cone
+//! engine grids (CT and Isp), through `TablePair`, two flat `MultiTable`s, and
+//! two `Table`s (the 3-D kernel, the anchor).
 //! Each benchmark evaluates `POINTS` points per iteration (throughput in
 //! elements, so criterion reports time per point). Grid, values and points
 //! are the ones `compare_scipy.py` rebuilds (same formulas):
@@ -14,7 +17,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use hsv_tables::{Axis, BatchOut, MultiTable, Scheme, Table, TableOptions};
+use hsv_tables::{Axis, BatchOut, MultiTable, Scheme, Table, TableOptions, TablePair};
 use interpn::{MulticubicRectilinear, MulticubicRegular};
 use std::hint::black_box;
 use std::time::Duration;
@@ -303,6 +306,111 @@ fn bench_multi<const N: usize>(c: &mut Criterion) {
     group.finish();
 }
 
+/// CT- and Isp-like tables on the winged-cone engine grids (phi, Mach with and without
+/// the 0.95 node, q_psf in {0, 5000} with the data constant along it), evaluated at the
+/// same points: one `TablePair` call, two flat `MultiTable` calls, two `Table` calls (the
+/// 3-D kernel on the same data: the anchor), values and values + gradients.
+fn bench_engine(c: &mut Criterion) {
+    let phi = vec![
+        0.0, 0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 1.75, 2.0, 2.5, 3.0, 4.0, 5.0, 7.5, 10.0,
+    ];
+    let mach_ct = vec![
+        0.0, 0.3, 0.5, 0.7, 0.9, 0.95, 1.0, 1.5, 2.0, 3.0, 3.5, 4.0, 6.0, 8.0, 10.0, 15.0, 20.0,
+        25.0,
+    ];
+    let mut mach_isp = mach_ct.clone();
+    mach_isp.remove(5);
+    let table = |name: &str, mach: &[f64]| {
+        let axes = vec![
+            Axis::new("phi", phi.clone()).unwrap(),
+            Axis::new("mach", mach.to_vec()).unwrap(),
+            Axis::new("q_psf", vec![0.0, 5000.0]).unwrap(),
+        ];
+        let mut vals = Vec::new();
+        for &p in &phi {
+            for &m in mach {
+                let v = f(&[p / 10.0, m / 25.0]);
+                vals.extend([v, v]);
+            }
+        }
+        let opts = TableOptions::scheme(Scheme::TensorHermite);
+        let single = Table::new(name, axes.clone(), vals.clone(), opts).unwrap();
+        let multi = MultiTable::new(name, axes, vec![(name.to_string(), vals)], opts).unwrap();
+        assert!(multi.degenerate_last_axis());
+        (single, multi)
+    };
+    let (ct1, ct) = table("ct", &mach_ct);
+    let (isp1, isp) = table("isp", &mach_isp);
+    let pair = TablePair::new(&ct, &isp);
+    assert!(pair.is_shared());
+    let pts = points(3, POINTS);
+    let rows: Vec<[f64; 3]> = (0..POINTS)
+        .map(|j| [10.0 * pts[0][j], 25.0 * pts[1][j], 5000.0 * pts[2][j]])
+        .collect();
+    let mut group = c.benchmark_group("engine/ct_isp");
+    group.throughput(Throughput::Elements(POINTS as u64));
+    group.bench_function("pair-value", |b| {
+        let (mut a, mut v) = ([0.0], [0.0]);
+        b.iter(|| {
+            let mut acc = 0.0;
+            for x in &rows {
+                let [ra, rb] = pair.eval(black_box(x), &mut a, &mut v);
+                debug_assert!(ra.is_ok() && rb.is_ok());
+                acc += a[0] + v[0];
+            }
+            acc
+        })
+    });
+    group.bench_function("flat-separate-value", |b| {
+        let (mut a, mut v) = ([0.0], [0.0]);
+        b.iter(|| {
+            let mut acc = 0.0;
+            for x in &rows {
+                ct.eval(black_box(x), &mut a).unwrap();
+                isp.eval(black_box(x), &mut v).unwrap();
+                acc += a[0] + v[0];
+            }
+            acc
+        })
+    });
+    group.bench_function("3d-separate-value", |b| {
+        b.iter(|| {
+            let mut acc = 0.0;
+            for x in &rows {
+                acc +=
+                    ct1.eval(black_box(x)).unwrap().value + isp1.eval(black_box(x)).unwrap().value;
+            }
+            acc
+        })
+    });
+    group.bench_function("pair-value_grad", |b| {
+        let (mut a, mut v, mut ga, mut gb) = ([0.0], [0.0], [0.0; 3], [0.0; 3]);
+        b.iter(|| {
+            let mut acc = 0.0;
+            for x in &rows {
+                let [ra, rb] = pair.eval_grad(black_box(x), (&mut a, &mut ga), (&mut v, &mut gb));
+                debug_assert!(ra.is_ok() && rb.is_ok());
+                acc += a[0] + v[0] + ga[0] + gb[1];
+            }
+            acc
+        })
+    });
+    group.bench_function("3d-separate-value_grad", |b| {
+        let (mut ga, mut gb) = ([0.0; 3], [0.0; 3]);
+        b.iter(|| {
+            let mut acc = 0.0;
+            for x in &rows {
+                acc += ct1.eval_grad(black_box(x), &mut ga).unwrap().value
+                    + isp1.eval_grad(black_box(x), &mut gb).unwrap().value
+                    + ga[0]
+                    + gb[1];
+            }
+            acc
+        })
+    });
+    group.finish();
+}
+
 fn config() -> Criterion {
     Criterion::default()
         .warm_up_time(Duration::from_millis(500))
@@ -318,6 +426,7 @@ fn benches(c: &mut Criterion) {
     bench_batch(c);
     bench_multi::<2>(c);
     bench_multi::<3>(c);
+    bench_engine(c);
 }
 
 criterion_group! {

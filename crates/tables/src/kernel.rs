@@ -916,6 +916,54 @@ pub(crate) fn eval_multi_f64<const GRAD: bool>(
     eval_multi::<f64, GRAD>(inner, vrec, x, values, grads)
 }
 
+/// The `f64` entry of a [`crate::MultiTable`] with a degenerate last axis
+/// (`flat`, see [`crate::degenerate`]): the AVX2 kernel on its 2-D cell
+/// blocks when the CPU has AVX2 (the bits of [`eval_multi_f64`], up to the
+/// sign of an exact zero), otherwise [`eval_multi_f64`].
+#[inline]
+pub(crate) fn eval_flat_f64<const GRAD: bool>(
+    inner: &Inner,
+    flat: &crate::degenerate::DegenerateLast,
+    vrec: usize,
+    x: &[f64],
+    values: &mut [f64],
+    grads: &mut [f64],
+) -> Result<AxisMask, TableError> {
+    #[cfg(target_arch = "x86_64")]
+    if inner.simd {
+        // SAFETY: `inner.simd` is set only when the CPU reports AVX2.
+        return unsafe { avx2::flat3::<GRAD>(inner, flat, vrec, x, values, grads) };
+    }
+    let _ = flat;
+    eval_multi_f64::<GRAD>(inner, vrec, x, values, grads)
+}
+
+/// Two flat tables (3-D, degenerate last axis, the same axes 0 and 2) at
+/// one point with one set of weights (AVX2, see [`crate::TablePair`]):
+/// `false` (nothing written) when the CPU lacks AVX2 or a coordinate is out
+/// of range or NaN, and the caller evaluates each table on its own.
+/// `x.len() == 3`, `va`, `vb` hold each table's variable count and, when
+/// `GRAD`, `ga`, `gb` three times that (checked by the caller).
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn pair_f64<const GRAD: bool>(
+    a: (&Inner, &crate::degenerate::DegenerateLast),
+    b: (&Inner, &crate::degenerate::DegenerateLast),
+    x: &[f64],
+    va: &mut [f64],
+    ga: &mut [f64],
+    vb: &mut [f64],
+    gb: &mut [f64],
+) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if a.0.simd && b.0.simd {
+        // SAFETY: `simd` is set only when the CPU reports AVX2.
+        return unsafe { avx2::pair3::<GRAD>(a, b, x, va, ga, vb, gb) };
+    }
+    let _ = (a, b, x, va, ga, vb, gb);
+    false
+}
+
 /// The 3-D tensor-product record block at `base` contracted over axes 0
 /// and 1 with their value weights `h0`, `h1`: the two 4-lane partial sums
 /// (axis-2 corner 0 and 1; lanes = derivative masks over axes 1 and 2) of
@@ -1001,6 +1049,55 @@ pub(crate) fn tensor_axis(
     Ok((i, w.h, w.dh, out))
 }
 
+/// [`tensor_axis`] without the derivative weights (what the sections' fixed
+/// axes need): `(cell, value weights, out of range)`, the same bits.
+#[inline(always)]
+pub(crate) fn tensor_axis_values(
+    inner: &Inner,
+    k: usize,
+    xk: f64,
+) -> Result<(usize, [f64; 4], bool), TableError> {
+    let (i, w, out) = axis_weights::<f64, TENSOR>(inner, k, xk, None)?;
+    Ok((i, w.h, out))
+}
+
+/// The cubic in the axis-2 coordinate `t` on a cell of width `h` from the
+/// partial sums `u` of [`section3_sums`]: the coefficients of `1, t, t^2,
+/// t^3` of the cubic Hermite with end values `v_c = u_c[0] + u_c[2]` and end
+/// slopes (per unit `t`) `s_c = (u_c[1] + u_c[3]) h` (the lanes of `u`:
+/// axis-2 value and slope terms, lanes 0, 2 and 1, 3 the middle axis' value
+/// and slope terms, both already weighted). With `h00 = 1 - 3t^2 + 2t^3`,
+/// `h01 = 3t^2 - 2t^3`, `h10 = t - 2t^2 + t^3`, `h11 = t^3 - t^2`:
+/// `[v0, s0, 3 (v1 - v0) - 2 s0 - s1, 2 (v0 - v1) + s0 + s1]`.
+#[inline(always)]
+fn section3_cubic(u: &[[f64; 4]; 2], h: f64) -> [f64; 4] {
+    let v0 = u[0][0] + u[0][2];
+    let v1 = u[1][0] + u[1][2];
+    let s0 = (u[0][1] + u[0][3]) * h;
+    let s1 = (u[1][1] + u[1][3]) * h;
+    [
+        v0,
+        s0,
+        3.0 * (v1 - v0) - 2.0 * s0 - s1,
+        2.0 * (v0 - v1) + s0 + s1,
+    ]
+}
+
+/// [`section3_cubic`] for every variable of `sums` into `coef`.
+#[inline(always)]
+pub(crate) fn section3_cubics(sums: &[[[f64; 4]; 2]], h: f64, coef: &mut [[f64; 4]]) {
+    for (c, u) in coef.iter_mut().zip(sums.iter()) {
+        *c = section3_cubic(u, h);
+    }
+}
+
+/// The base offset of the record block of the 3-D cell `(i0, i1, i2)`.
+#[inline(always)]
+fn section3_base(inner: &Inner, i0: usize, i1: usize, i2: usize) -> usize {
+    let st = &inner.node_stride;
+    (i0 * st[0] + i1 * st[1] + i2 * st[2]) * inner.rec + inner.start
+}
+
 /// The partial sums of [`section3_sums`] for the first `out.len()`
 /// variables of a 3-D tensor table (records `vrec` apart) on the cell
 /// `(i0, i1, i2)`, with the value weights `h0`, `h1` of axes 0 and 1.
@@ -1012,15 +1109,42 @@ pub(crate) fn section3_build(
     i2: usize,
     out: &mut [[[f64; 4]; 2]],
 ) {
-    let st = &inner.node_stride;
-    let base = (i0 * st[0] + i1 * st[1] + i2 * st[2]) * inner.rec + inner.start;
+    let base = section3_base(inner, i0, i1, i2);
     #[cfg(target_arch = "x86_64")]
     if inner.simd {
         // SAFETY: `inner.simd` is set only when the CPU reports AVX2.
-        unsafe { avx2::section3_sums(inner, base, vrec, h0, h1, out) };
+        unsafe { avx2::section3_sums::<false>(inner, base, vrec, h0, h1, 0.0, out, &mut []) };
         return;
     }
     section3_sums_base(inner, base, vrec, h0, h1, out);
+}
+
+/// [`section3_build`] and, from the same partial sums, each variable's cubic
+/// on the axis-2 cell of width `h` ([`section3_cubics`], the same bits) into
+/// `coef` (as long as `out`).
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn section3_build_cubics(
+    inner: &Inner,
+    vrec: usize,
+    (i0, h0): (usize, &[f64; 4]),
+    (i1, h1): (usize, &[f64; 4]),
+    i2: usize,
+    h: f64,
+    out: &mut [[[f64; 4]; 2]],
+    coef: &mut [[f64; 4]],
+) {
+    assert!(coef.len() >= out.len());
+    let base = section3_base(inner, i0, i1, i2);
+    #[cfg(target_arch = "x86_64")]
+    if inner.simd {
+        // SAFETY: `inner.simd` is set only when the CPU reports AVX2, and
+        // `coef` is at least as long as `out` (asserted above).
+        unsafe { avx2::section3_sums::<true>(inner, base, vrec, h0, h1, h, out, coef) };
+        return;
+    }
+    section3_sums_base(inner, base, vrec, h0, h1, out);
+    section3_cubics(out, h, coef);
 }
 
 /// Dispatch on the table's scheme and dimension count. `x.len() == ndim`
@@ -1066,6 +1190,66 @@ mod tests {
             node_stride: inner.node_stride,
             corner_off: inner.corner_off,
             simd,
+        }
+    }
+
+    /// The sections' AVX2 contraction and cubics ([`section3_build_cubics`])
+    /// give the same bits as the baseline ones, and the cubics those of
+    /// [`section3_cubics`] on the partial sums.
+    #[test]
+    fn section_cubics_avx2_and_baseline_give_the_same_bits() {
+        if !simd_enabled() {
+            eprintln!("no AVX2 on this CPU (or HSV_TABLES_SIMD=0): nothing to compare");
+            return;
+        }
+        let mut r = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        for _ in 0..20 {
+            let axes: Vec<Axis> = (0..3)
+                .map(|k| {
+                    let n = r.random_range(2..6usize);
+                    let mut p = vec![r.random_range(-1.0..1.0)];
+                    for _ in 1..n {
+                        let last = p[p.len() - 1];
+                        p.push(last + r.random_range(0.1..1.5));
+                    }
+                    Axis::new(&format!("x{k}"), p).unwrap()
+                })
+                .collect();
+            let total: usize = axes.iter().map(Axis::len).product();
+            let vars: Vec<(String, Vec<f64>)> = (0..3)
+                .map(|v| {
+                    let vals = (0..total).map(|_| r.random_range(-1.0..1.0)).collect();
+                    (format!("v{v}"), vals)
+                })
+                .collect();
+            let opts = TableOptions::scheme(Scheme::TensorHermite);
+            let m = MultiTable::new("m", axes.clone(), vars, opts).unwrap();
+            // one variable's record: 2^3 f64 (the node record holds the three)
+            let vrec = m.inner().rec / 3;
+            let (fast, base) = (with_simd(m.inner(), true), with_simd(m.inner(), false));
+            for _ in 0..100 {
+                let x: Vec<f64> = axes
+                    .iter()
+                    .map(|a| a.lo() + r.random_range(0.0..1.0) * (a.hi() - a.lo()))
+                    .collect();
+                let a0 = tensor_axis_values(&base, 0, x[0]).unwrap();
+                let a1 = tensor_axis_values(&base, 1, x[1]).unwrap();
+                let (i2, lo, hi, _) = axes[2].locate(x[2], None);
+                let h = hi - lo;
+                let (mut sf, mut sb) = ([[[0.0; 4]; 2]; 3], [[[0.0; 4]; 2]; 3]);
+                let (mut cf, mut cb, mut cs) = ([[0.0; 4]; 3], [[0.0; 4]; 3], [[0.0; 4]; 3]);
+                let (w0, w1) = ((a0.0, &a0.1), (a1.0, &a1.1));
+                section3_build_cubics(&fast, vrec, w0, w1, i2, h, &mut sf, &mut cf);
+                section3_build_cubics(&base, vrec, w0, w1, i2, h, &mut sb, &mut cb);
+                section3_cubics(&sf, h, &mut cs);
+                let bits = |c: &[[f64; 4]; 3]| c.map(|v| v.map(f64::to_bits));
+                assert_eq!(
+                    sf.map(|u| u.map(|l| l.map(f64::to_bits))),
+                    sb.map(|u| u.map(|l| l.map(f64::to_bits)))
+                );
+                assert_eq!(bits(&cf), bits(&cb));
+                assert_eq!(bits(&cf), bits(&cs));
+            }
         }
     }
 

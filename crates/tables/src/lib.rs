@@ -27,7 +27,11 @@
 //! the kernels run through an AVX2 instantiation, and the 3-D tensor and
 //! Draper schemes in `f64` through dedicated intrinsics kernels; both perform the same
 //! operations in the same order as the baseline code (no FMA), so results
-//! are the same bits on every x86_64 machine.
+//! are the same bits on every x86_64 machine. A 3-D tensor [`MultiTable`]
+//! whose last axis is degenerate (data constant along it, detected at build
+//! time) runs from 2-D cell blocks, with the 3-D kernel's bits up to the
+//! sign of an exact zero; [`TablePair`] evaluates two such tables sharing
+//! their first and last axes with one set of weights.
 //!
 //! Units: the crate is unit-agnostic; axis and variable names carry the
 //! units (`alpha_deg`), and derivatives are per unit of the axis.
@@ -58,10 +62,12 @@
 mod analysis;
 mod axis;
 mod csv;
+mod degenerate;
 mod error;
 mod kernel;
 mod multi;
 mod options;
+mod pair;
 mod set;
 pub mod slopes;
 mod table;
@@ -73,6 +79,7 @@ pub use error::{BuildFault, ParseFault, TableError};
 pub use kernel::Real;
 pub use multi::{LastAxisCubic, LastAxisSection, MultiTable, SECTION_MAX_VARS};
 pub use options::{Extrapolate, Scheme, Slopes, TableOptions};
+pub use pair::TablePair;
 pub use set::TableSet;
 pub use table::{AxisMask, BatchOut, Eval, PARALLEL_THRESHOLD, Table};
 

@@ -5,6 +5,7 @@
 //! other, so one cell's data is one contiguous block per corner.
 
 use crate::axis::Axis;
+use crate::degenerate::DegenerateLast;
 use crate::error::{BuildFault, TableError};
 use crate::kernel::{self, Real};
 use crate::options::TableOptions;
@@ -77,8 +78,11 @@ pub struct LastAxisCubic<const NV: usize> {
 /// Each variable's value and gradient are **bit-identical** to those of the
 /// single-variable [`Table`] built from the same axes, values and options:
 /// the weights are shared, and each variable then goes through exactly the
-/// operations of [`Table::eval_grad`] on its own node records. Evaluation
-/// allocates nothing. `Send + Sync`; clones share the data (`Arc`).
+/// operations of [`Table::eval_grad`] on its own node records (a 3-D table
+/// whose last axis is degenerate, [`MultiTable::degenerate_last_axis`], is
+/// evaluated from 2-D cell blocks with the same bits up to the sign of an
+/// exact zero). Evaluation allocates nothing. `Send + Sync`; clones share
+/// the data (`Arc`).
 ///
 /// ```
 /// use hsv_tables::{Axis, MultiTable, Scheme, Table, TableOptions};
@@ -105,6 +109,9 @@ pub struct MultiTable {
     /// `f64`s per variable per node (the single-variable record length).
     vrec: usize,
     vars: Vec<String>,
+    /// The 2-D cell blocks of a 3-D tensor table whose last axis is
+    /// degenerate (detected at build time), for the flat AVX2 kernel.
+    flat: Option<Arc<DegenerateLast>>,
 }
 
 impl MultiTable {
@@ -180,21 +187,19 @@ impl MultiTable {
                 .sum::<usize>()
                 * rec;
         }
-        Ok(MultiTable {
-            inner: Arc::new(Inner {
-                name: name.to_string(),
-                axes: f.axes.clone(),
-                opts: f.opts,
-                rec,
-                data,
-                start,
-                node_stride: f.node_stride,
-                corner_off,
-                simd: f.simd,
-            }),
-            vrec,
-            vars: tables.iter().map(|t| t.name().to_string()).collect(),
-        })
+        let inner = Inner {
+            name: name.to_string(),
+            axes: f.axes.clone(),
+            opts: f.opts,
+            rec,
+            data,
+            start,
+            node_stride: f.node_stride,
+            corner_off,
+            simd: f.simd,
+        };
+        let vars = tables.iter().map(|t| t.name().to_string()).collect();
+        Ok(MultiTable::from_inner(inner, vrec, vars))
     }
 
     /// A tensor-product table on `self`'s grid whose variable `v` is
@@ -260,21 +265,61 @@ impl MultiTable {
                 }
             }
         }
-        Ok(MultiTable {
-            inner: Arc::new(Inner {
-                name: name.to_string(),
-                axes: a.axes.clone(),
-                opts: a.opts,
-                rec: a.rec,
-                data,
-                start,
-                node_stride: a.node_stride,
-                corner_off: a.corner_off,
-                simd: a.simd,
-            }),
+        let inner = Inner {
+            name: name.to_string(),
+            axes: a.axes.clone(),
+            opts: a.opts,
+            rec: a.rec,
+            data,
+            start,
+            node_stride: a.node_stride,
+            corner_off: a.corner_off,
+            simd: a.simd,
+        };
+        Ok(MultiTable::from_inner(inner, vrec, self.vars.clone()))
+    }
+
+    /// The table of `inner` (`vrec` f64s per variable per node), with its
+    /// degenerate last axis detected.
+    fn from_inner(inner: Inner, vrec: usize, vars: Vec<String>) -> MultiTable {
+        let flat = DegenerateLast::detect(&inner, vrec, vars.len()).map(Arc::new);
+        MultiTable {
+            inner: Arc::new(inner),
             vrec,
-            vars: self.vars.clone(),
-        })
+            vars,
+            flat,
+        }
+    }
+
+    /// True when the table is 3-D tensor-product and its last axis is
+    /// degenerate: at every node the entries along the last axis are the
+    /// same (bits) and the derivatives along it zero, i.e. the data do not
+    /// vary along that axis. Such a table is evaluated from 2-D cell blocks
+    /// (on AVX2 CPUs), with the results of the 3-D kernel: the same bits up
+    /// to the sign of an exact zero, and a zero derivative along the last
+    /// axis, for every point inside the table.
+    ///
+    /// ```
+    /// use hsv_tables::{Axis, MultiTable, Scheme, TableOptions};
+    /// let axes = vec![
+    ///     Axis::new("phi", vec![0.0, 0.5, 1.0]).unwrap(),
+    ///     Axis::new("mach", vec![1.0, 2.0, 4.0]).unwrap(),
+    ///     Axis::new("q_psf", vec![0.0, 5000.0]).unwrap(),
+    /// ];
+    /// // the same value at q = 0 and q = 5000 on every (phi, Mach) node
+    /// let ct: Vec<f64> = (0..18).map(|i| ((i / 2) as f64 * 0.9).sin()).collect();
+    /// let opts = TableOptions::scheme(Scheme::TensorHermite);
+    /// let m = MultiTable::new("ct", axes, vec![("ct_ft2".to_string(), ct)], opts).unwrap();
+    /// assert!(m.degenerate_last_axis());
+    /// ```
+    pub fn degenerate_last_axis(&self) -> bool {
+        self.flat.is_some()
+    }
+
+    /// The flat data and the shared table data (for [`crate::TablePair`]).
+    #[inline(always)]
+    pub(crate) fn flat_parts(&self) -> Option<(&Inner, &DegenerateLast)> {
+        self.flat.as_deref().map(|f| (&*self.inner, f))
     }
 
     /// The shared table data (for the kernel tests).
@@ -351,13 +396,24 @@ impl MultiTable {
     pub fn eval(&self, x: &[f64], values: &mut [f64]) -> Result<AxisMask, TableError> {
         self.check(x.len(), values.len(), None)?;
         let nv = self.nvars();
+        if let Some(flat) = &self.flat {
+            return kernel::eval_flat_f64::<false>(
+                &self.inner,
+                flat,
+                self.vrec,
+                x,
+                &mut values[..nv],
+                &mut [],
+            );
+        }
         kernel::eval_multi_f64::<false>(&self.inner, self.vrec, x, &mut values[..nv], &mut [])
     }
 
     /// Values in `values[..nvars]` and gradients in `grads[v * ndim + k]`
     /// (derivative of variable `v` along axis `k`), one cell search and one
     /// set of weights for all variables; returns the axes that were out of
-    /// range. Same results, bit for bit, as [`Table::eval_grad`] per variable.
+    /// range. Same results, bit for bit, as [`Table::eval_grad`] per variable
+    /// (up to the sign of an exact zero, see [`MultiTable::degenerate_last_axis`]).
     #[inline]
     pub fn eval_grad(
         &self,
@@ -367,6 +423,16 @@ impl MultiTable {
     ) -> Result<AxisMask, TableError> {
         self.check(x.len(), values.len(), Some(grads.len()))?;
         let nv = self.nvars();
+        if let Some(flat) = &self.flat {
+            return kernel::eval_flat_f64::<true>(
+                &self.inner,
+                flat,
+                self.vrec,
+                x,
+                &mut values[..nv],
+                grads,
+            );
+        }
         kernel::eval_multi_f64::<true>(&self.inner, self.vrec, x, &mut values[..nv], grads)
     }
 
@@ -449,8 +515,8 @@ impl MultiTable {
         let fresh = section.cell == usize::MAX || section.key != key;
         let fixed = if fresh {
             Some((
-                kernel::tensor_axis(inner, 0, x[0])?,
-                kernel::tensor_axis(inner, 1, x[1])?,
+                kernel::tensor_axis_values(inner, 0, x[0])?,
+                kernel::tensor_axis_values(inner, 1, x[1])?,
             ))
         } else {
             None
@@ -460,8 +526,8 @@ impl MultiTable {
             let (a0, a1) = match fixed {
                 Some(f) => f,
                 None => (
-                    kernel::tensor_axis(inner, 0, x[0])?,
-                    kernel::tensor_axis(inner, 1, x[1])?,
+                    kernel::tensor_axis_values(inner, 0, x[0])?,
+                    kernel::tensor_axis_values(inner, 1, x[1])?,
                 ),
             };
             kernel::section3_build(
@@ -474,7 +540,7 @@ impl MultiTable {
             );
             section.key = key;
             section.cell = i2;
-            section.mask = u8::from(a0.3) | u8::from(a1.3) << 1;
+            section.mask = u8::from(a0.2) | u8::from(a1.2) << 1;
         }
         kernel::section3_eval_all(inner, &section.sums, &h2, &dh2, values, dlast);
         Ok(AxisMask(section.mask | u8::from(o2) << 2))
@@ -527,39 +593,27 @@ impl MultiTable {
         }
         let key = [x[0].to_bits(), x[1].to_bits()];
         let (i2, lo, hi, inv_h) = ax.locate(x[2], None);
+        let h = hi - lo;
+        let mut coef = [[0.0; 4]; NV];
         if section.cell == usize::MAX || section.key != key || section.cell != i2 {
-            let a0 = kernel::tensor_axis(inner, 0, x[0])?;
-            let a1 = kernel::tensor_axis(inner, 1, x[1])?;
-            kernel::section3_build(
+            let a0 = kernel::tensor_axis_values(inner, 0, x[0])?;
+            let a1 = kernel::tensor_axis_values(inner, 1, x[1])?;
+            // the contraction and, from its partial sums, the cubics
+            kernel::section3_build_cubics(
                 inner,
                 self.vrec,
                 (a0.0, &a0.1),
                 (a1.0, &a1.1),
                 i2,
+                h,
                 &mut section.sums[..],
+                &mut coef[..],
             );
             section.key = key;
             section.cell = i2;
-            section.mask = u8::from(a0.3) | u8::from(a1.3) << 1;
-        }
-        let h = hi - lo;
-        let mut coef = [[0.0; 4]; NV];
-        for (c, u) in coef.iter_mut().zip(section.sums.iter()) {
-            // the lanes of the partial sums: corner 0 / 1 along the last axis,
-            // value and slope along it (lanes 0, 2 and 1, 3: the middle axis'
-            // value and slope terms, both already weighted)
-            let v0 = u[0][0] + u[0][2];
-            let v1 = u[1][0] + u[1][2];
-            let s0 = (u[0][1] + u[0][3]) * h;
-            let s1 = (u[1][1] + u[1][3]) * h;
-            // h00 = 1 - 3t^2 + 2t^3, h01 = 3t^2 - 2t^3, h10 = t - 2t^2 + t^3,
-            // h11 = t^3 - t^2
-            *c = [
-                v0,
-                s0,
-                3.0 * (v1 - v0) - 2.0 * s0 - s1,
-                2.0 * (v0 - v1) + s0 + s1,
-            ];
+            section.mask = u8::from(a0.2) | u8::from(a1.2) << 1;
+        } else {
+            kernel::section3_cubics(&section.sums[..], h, &mut coef[..]);
         }
         Ok(Some(LastAxisCubic {
             lo,
@@ -644,6 +698,7 @@ mod tests {
                 }),
                 vrec: m.vrec,
                 vars: m.vars.clone(),
+                flat: None,
             }
         };
         let (fast, base) = (copy(m.inner.simd), copy(false));

@@ -32,16 +32,29 @@ pub struct Polynomial {
 }
 
 impl Polynomial {
-    /// Value and derivative d/dm at `m` (Horner).
+    /// Value and derivative d/dm at `m` (Horner). Up to 4 coefficients (the seed's fits)
+    /// run unrolled from a fixed-size copy: the same operations in the same order, so the
+    /// same bits as the loop over any length.
+    #[inline]
     pub fn eval(&self, m: f64) -> (f64, f64) {
-        let mut v = 0.0;
-        let mut d = 0.0;
-        for &c in self.coeffs.iter().rev() {
-            d = d * m + v;
-            v = v * m + c;
+        match *self.coeffs.as_slice() {
+            [a, b, c] => horner(&[a, b, c], m),
+            [a, b, c, d] => horner(&[a, b, c, d], m),
+            ref cs => horner(cs, m),
         }
-        (v, d)
     }
+}
+
+/// Value and derivative of `sum_k cs[k] m^k` (Horner, highest coefficient first).
+#[inline(always)]
+fn horner(cs: &[f64], m: f64) -> (f64, f64) {
+    let mut v = 0.0;
+    let mut d = 0.0;
+    for &c in cs.iter().rev() {
+        d = d * m + v;
+        v = v * m + c;
+    }
+    (v, d)
 }
 
 /// Mass-property model: x_cg(m) and I_yy(m) polynomials in mass \[lbm\].
@@ -73,10 +86,16 @@ pub struct MassProperties {
 }
 
 impl MassModel {
+    /// `(x_cg_ft, dx_cg/dm)` at mass `mass_lbm` (the c.g. part of [`MassModel::eval`]).
+    #[inline]
+    pub fn x_cg(&self, mass_lbm: f64) -> (f64, f64) {
+        self.x_cg_ft.eval(mass_lbm)
+    }
+
     /// Evaluate at mass `mass_lbm`. The polynomials are evaluated as they are outside
     /// `[mass_min_lbm, mass_max_lbm]` too (they are smooth; callers may check the range).
     pub fn eval(&self, mass_lbm: f64) -> MassProperties {
-        let (x, dx) = self.x_cg_ft.eval(mass_lbm);
+        let (x, dx) = self.x_cg(mass_lbm);
         let (i, di) = self.iyy_slugft2.eval(mass_lbm);
         MassProperties {
             iyy_slugft2: i,
@@ -100,5 +119,33 @@ mod tests {
         let (v, d) = p.eval(m);
         assert!((v - (1.0 - 2.0 * m + 3.0 * m * m + 0.5 * m * m * m)).abs() < 1e-12);
         assert!((d - (-2.0 + 6.0 * m + 1.5 * m * m)).abs() < 1e-12);
+    }
+
+    /// The unrolled short forms give the bits of the general loop (the seed's 3- and
+    /// 4-coefficient fits, and other lengths).
+    #[test]
+    fn unrolled_horner_equals_the_loop() {
+        for n in 0..7 {
+            let coeffs: Vec<f64> = (0..n)
+                .map(|k| (k as f64 * 1.3 + 0.2).sin() * 10f64.powi(-3 * k))
+                .collect();
+            let p = Polynomial {
+                coeffs: coeffs.clone(),
+            };
+            for m in [0.0, 1.7, 140_000.0, 212_345.678, 295_000.0, -3.5] {
+                let (v, d) = p.eval(m);
+                // the former implementation: the loop over the Vec
+                let (mut lv, mut ld) = (0.0, 0.0);
+                for &c in coeffs.iter().rev() {
+                    ld = ld * m + lv;
+                    lv = lv * m + c;
+                }
+                assert_eq!(
+                    (v.to_bits(), d.to_bits()),
+                    (lv.to_bits(), ld.to_bits()),
+                    "n = {n}, m = {m}"
+                );
+            }
+        }
     }
 }

@@ -230,12 +230,12 @@ impl AeroCell {
 /// Work shared by the aerodynamic evaluations of one elevon trim (fixed Mach and alpha,
 /// varying delta_e): the elevon-increment table and the total-coefficient table contracted
 /// over Mach and alpha on one delta_e cell ([`hsv_tables::LastAxisSection`], one per table).
-/// Start each solve from `ElevonSection::default()`; a section also checks its coordinates
-/// itself.
+/// Start each solve from `ElevonSection::default()` (cheap: each table's section is set up
+/// on its first use); a section also checks its coordinates itself.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct ElevonSection {
-    increments: hsv_tables::LastAxisSection<3>,
-    totals: hsv_tables::LastAxisSection<3>,
+    increments: Option<hsv_tables::LastAxisSection<3>>,
+    totals: Option<hsv_tables::LastAxisSection<3>>,
 }
 
 /// Air-breathing propulsion and partials with respect to (phi, Mach, q_psf).
@@ -299,10 +299,17 @@ pub struct Vehicle {
     cmq: VehicleTable,
     ct: VehicleTable,
     isp: VehicleTable,
+    /// CT and Isp evaluated together (one set of weights; [`VehicleTable::pair`]), when
+    /// their grids allow it.
+    engine: Option<hsv_tables::TablePair>,
     propulsion_alpha: Option<VehicleTable>,
     /// The total coefficients CL, CD, Cm on the elevon table's grid (see
     /// [`Vehicle::aero_cell`]); `None` when the basic and elevon tables do not combine.
     totals: Option<VehicleTable>,
+    /// False when the Cmq table's (Mach, alpha) ranges hold the total-coefficient table's in
+    /// the same units, so that a point inside the latter is inside the former and
+    /// [`Vehicle::aero_cell`] need not test the Cmq table (the same answer).
+    cells_check_cmq: bool,
 }
 
 /// Table keys of `vehicle.toml`, in the order of [`Vehicle::tables`].
@@ -560,6 +567,13 @@ impl Vehicle {
         };
         let heating = build_heating(&ck, &vf)?;
         let totals = elevon.scaled_plus_leading(elevon_multiplier, &basic);
+        let engine = ct.pair(&isp);
+        let cells_check_cmq = totals.as_ref().is_none_or(|t| {
+            !(0..2).all(|i| {
+                let ((lo, hi), (clo, chi)) = (t.range(i), cmq.range(i));
+                t.scale(i) == cmq.scale(i) && clo <= lo && chi >= hi
+            })
+        });
         Ok(Vehicle {
             name: vf.name.clone(),
             heating,
@@ -573,8 +587,10 @@ impl Vehicle {
             cmq,
             ct,
             isp,
+            engine,
             propulsion_alpha,
             totals,
+            cells_check_cmq,
         })
     }
 
@@ -681,7 +697,7 @@ impl Vehicle {
         let (mut ve, mut de) = ([0.0; 3], [0.0; 3]);
         self.elevon.eval_last(
             &[mach, alpha, delta_e],
-            &mut section.increments,
+            section.increments.get_or_insert_with(Default::default),
             &mut ve,
             &mut de,
             log,
@@ -715,8 +731,9 @@ impl Vehicle {
     ) -> Option<AeroCell> {
         let t = self.totals.as_ref()?;
         let x = [mach, alpha, delta_e];
-        let c = t.last_axis_cubic(&x, &mut section.totals)?;
-        if !self.cmq.in_range(&x[..2]) {
+        let c = t.last_axis_cubic(&x, section.totals.get_or_insert_with(Default::default))?;
+        // inside the totals' Mach and alpha axes, hence (usually) inside the Cmq table's
+        if self.cells_check_cmq && !self.cmq.in_range(&x[..2]) {
             return None;
         }
         Some(AeroCell {
@@ -740,8 +757,13 @@ impl Vehicle {
     ) -> Propulsion {
         let x = [phi, mach, q_psf];
         let (mut vc, mut vi) = ([0.0; 1], [0.0; 1]);
-        self.ct.eval_values(&x, &mut vc, log);
-        self.isp.eval_values(&x, &mut vi, log);
+        if let Some(pair) = &self.engine {
+            let tables = (&self.ct, &self.isp);
+            VehicleTable::eval_values_pair(tables, pair, &x, (&mut vc, &mut vi), log);
+        } else {
+            self.ct.eval_values(&x, &mut vc, log);
+            self.isp.eval_values(&x, &mut vi, log);
+        }
         Propulsion {
             ct_ft2: vc[0],
             isp_s: vi[0],
@@ -762,10 +784,15 @@ impl Vehicle {
         let x = [phi, mach, q_psf];
         let mut vc = [0.0; 1];
         let mut gc = [[0.0; MAX_AXES]; 1];
-        self.ct.eval(&x, &mut vc, &mut gc, log);
         let mut vi = [0.0; 1];
         let mut gi = [[0.0; MAX_AXES]; 1];
-        self.isp.eval(&x, &mut vi, &mut gi, log);
+        if let Some(pair) = &self.engine {
+            let (c, i) = ((&mut vc[..], &mut gc[..]), (&mut vi[..], &mut gi[..]));
+            VehicleTable::eval_pair((&self.ct, &self.isp), pair, &x, c, i, log);
+        } else {
+            self.ct.eval(&x, &mut vc, &mut gc, log);
+            self.isp.eval(&x, &mut vi, &mut gi, log);
+        }
         Propulsion {
             ct_ft2: vc[0],
             isp_s: vi[0],
@@ -803,6 +830,13 @@ impl Vehicle {
     #[inline]
     pub fn mass_properties(&self, mass_lbm: f64) -> MassProperties {
         self.mass.eval(mass_lbm)
+    }
+
+    /// The c.g. of [`Vehicle::mass_properties`] alone: `(x_cg_ft, dx_cg/dm)` (Eq. V.14; the
+    /// same bits, without the inertia's polynomial).
+    #[inline]
+    pub fn x_cg(&self, mass_lbm: f64) -> (f64, f64) {
+        self.mass.x_cg(mass_lbm)
     }
 
     /// The five tables, in the order of [`TABLE_KEYS`].

@@ -4,7 +4,7 @@
 
 use hsv_tables::{
     Extrapolate, LastAxisCubic, LastAxisSection, MultiTable, Scheme, Slopes, Table, TableOptions,
-    TableSet,
+    TablePair, TableSet,
 };
 
 use super::config::{Check, PolicyName, SchemeName, SlopesName, TableRef};
@@ -270,6 +270,73 @@ impl VehicleTable {
         }
     }
 
+    /// `self` and `other` (3-D, the same model coordinates and unit factors) as a
+    /// [`TablePair`] that evaluates both with one set of weights (e.g. the engine's CT and
+    /// Isp on (phi, Mach, q_psf), whose q_psf axis is degenerate); `None` when the tables do
+    /// not share their weights (then evaluate each on its own).
+    pub(crate) fn pair(&self, other: &VehicleTable) -> Option<TablePair> {
+        if self.ndim != 3 || other.ndim != 3 || self.scale != other.scale {
+            return None;
+        }
+        let p = TablePair::new(&self.multi, &other.multi);
+        p.is_shared().then_some(p)
+    }
+
+    /// [`VehicleTable::eval_values`] of `a` (values in `va`) and of `b` (in `vb`) at the
+    /// model coordinates `x`, through their [`VehicleTable::pair`] `pair`: the same values,
+    /// bit for bit, and the same out-of-range records (`a`'s, then `b`'s).
+    #[inline]
+    pub(crate) fn eval_values_pair(
+        (a, b): (&VehicleTable, &VehicleTable),
+        pair: &TablePair,
+        x: &[f64],
+        (va, vb): (&mut [f64], &mut [f64]),
+        log: &mut OutOfRangeLog,
+    ) {
+        let s = &a.scale;
+        let xt = [x[0] * s[0], x[1] * s[1], x[2] * s[2]];
+        // inside both tables: nothing to record
+        if !pair.eval_inside(&xt, va, vb) {
+            a.eval_values(x, va, log);
+            b.eval_values(x, vb, log);
+        }
+    }
+
+    /// [`VehicleTable::eval`] of `a` (values `va`, gradients `ga`) and of `b` (`vb`, `gb`) at
+    /// `x` through their [`VehicleTable::pair`] `pair`: the same results, bit for bit, and
+    /// the same out-of-range records (`a`'s, then `b`'s).
+    #[inline]
+    pub(crate) fn eval_pair(
+        (a, b): (&VehicleTable, &VehicleTable),
+        pair: &TablePair,
+        x: &[f64],
+        (va, ga): (&mut [f64], &mut [[f64; MAX_AXES]]),
+        (vb, gb): (&mut [f64], &mut [[f64; MAX_AXES]]),
+        log: &mut OutOfRangeLog,
+    ) {
+        let s = &a.scale;
+        let xt = [x[0] * s[0], x[1] * s[1], x[2] * s[2]];
+        let (na, nb) = (a.vars.len(), b.vars.len());
+        let (mut fa, mut fb) = ([0.0; MAX_VARS * MAX_AXES], [0.0; MAX_VARS * MAX_AXES]);
+        let inside = pair.eval_grad_inside(
+            &xt,
+            (&mut va[..na], &mut fa[..na * 3]),
+            (&mut vb[..nb], &mut fb[..nb * 3]),
+        );
+        if !inside {
+            a.eval(x, va, ga, log);
+            b.eval(x, vb, gb, log);
+            return;
+        }
+        for (t, gf, out) in [(a, &fa, ga), (b, &fb, gb)] {
+            for k in 0..t.vars.len() {
+                for i in 0..3 {
+                    out[k][i] = gf[k * 3 + i] * t.scale[i];
+                }
+            }
+        }
+    }
+
     /// Record the out-of-range axes of the table coordinates `xt` in `log`.
     #[cold]
     fn log_out_of_range(&self, xt: &[f64], log: &mut OutOfRangeLog) {
@@ -405,5 +472,73 @@ impl VehicleTable {
         if any_oor {
             self.log_out_of_range(&xt[..n], log);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::{OutOfRangeLog, Vehicle};
+    use super::MAX_AXES;
+
+    /// CT and Isp through their shared-weight pair (the winged cone's q_psf axis is degenerate)
+    /// against each table on its own and against the single-variable 3-D tables: the same
+    /// values and partials (bit for bit; against the 3-D kernel up to the sign of an exact
+    /// zero) and the same out-of-range records, inside and outside the grid.
+    #[test]
+    fn engine_pair_equals_the_separate_tables() {
+        let v = Vehicle::winged_cone();
+        assert!(
+            v.engine.is_some(),
+            "CT and Isp share phi and q_psf, q_psf is degenerate"
+        );
+        let same = |a: f64, b: f64| a.to_bits() == b.to_bits() || (a == 0.0 && b == 0.0);
+        let (mut log_pair, mut log_sep) = (OutOfRangeLog::new(), OutOfRangeLog::new());
+        let mut n = 0;
+        for i in 0..23 {
+            for j in 0..29 {
+                for q in [-50.0, 0.0, 730.0, 1999.5, 5000.0, 5200.0] {
+                    let (phi, mach) = (-0.3 + 0.55 * i as f64, -0.5 + 0.93 * j as f64);
+                    let p = v.propulsion(phi, mach, q, &mut log_pair);
+                    let pv = v.propulsion_values(phi, mach, q, &mut log_pair);
+                    let x = [phi, mach, q];
+                    let (mut vc, mut gc) = ([0.0; 1], [[0.0; MAX_AXES]; 1]);
+                    let (mut vi, mut gi) = ([0.0; 1], [[0.0; MAX_AXES]; 1]);
+                    v.ct.eval(&x, &mut vc, &mut gc, &mut log_sep);
+                    v.isp.eval(&x, &mut vi, &mut gi, &mut log_sep);
+                    v.ct.eval_values(&x, &mut vc, &mut log_sep);
+                    v.isp.eval_values(&x, &mut vi, &mut log_sep);
+                    assert_eq!(p.ct_ft2.to_bits(), vc[0].to_bits(), "{x:?}");
+                    assert_eq!(p.isp_s.to_bits(), vi[0].to_bits(), "{x:?}");
+                    assert_eq!(
+                        (pv.ct_ft2.to_bits(), pv.isp_s.to_bits()),
+                        (p.ct_ft2.to_bits(), p.isp_s.to_bits())
+                    );
+                    assert_eq!(p.dct.map(f64::to_bits), gc[0].map(f64::to_bits), "{x:?}");
+                    assert_eq!(p.disp.map(f64::to_bits), gi[0].map(f64::to_bits), "{x:?}");
+                    // the 3-D kernel of the single-variable tables
+                    for (t, val, d) in [
+                        (v.ct.var(0), p.ct_ft2, p.dct),
+                        (v.isp.var(0), p.isp_s, p.disp),
+                    ] {
+                        let mut g = [0.0; 3];
+                        let e = t.eval_grad(&x, &mut g).unwrap();
+                        assert!(same(e.value, val), "{x:?}");
+                        assert!((0..3).all(|k| same(g[k], d[k])), "{x:?}");
+                    }
+                    n += 1;
+                }
+            }
+        }
+        assert_eq!(n, 23 * 29 * 6);
+        assert!(!log_pair.is_empty());
+        assert_eq!(log_pair.to_string(), log_sep.to_string());
+        // NaN: NaN out, nothing recorded
+        let p = v.propulsion(f64::NAN, 5.0, 1000.0, &mut log_pair);
+        assert!(p.ct_ft2.is_nan() && p.isp_s.is_nan() && p.dct[1].is_nan());
+        assert!(
+            v.propulsion_values(0.5, f64::NAN, 1000.0, &mut log_pair)
+                .isp_s
+                .is_nan()
+        );
     }
 }

@@ -32,6 +32,7 @@
 #![allow(unsafe_op_in_unsafe_fn)]
 
 use super::{AllWeights, DRAPER, TENSOR, Weights, axis_weights, cell_weights};
+use crate::degenerate::{BLOCK, DegenerateLast};
 use crate::options::Scheme;
 use crate::table::{AxisMask, Inner};
 use crate::{MAX_DIMS, TableError};
@@ -178,6 +179,15 @@ unsafe fn fast_weights3<const HINT: bool>(
     }
     let st = &inner.node_stride;
     let base = (c[0].0 * st[0] + c[1].0 * st[1] + c[2].0 * st[2]) * inner.rec + inner.start;
+    Some((base, lane_weights(xv, x0, x1, ih)))
+}
+
+/// The 1-D cubic Hermite and linear weights of four coordinates `xv`, each
+/// inside its cell `[x0, x1]` of reciprocal width `ih`, one per lane (the
+/// inside branch of the generic `axis_weights`, same operations in the same
+/// order, so every lane has the bits of the scalar code).
+#[inline(always)]
+unsafe fn lane_weights(xv: __m256d, x0: __m256d, x1: __m256d, ih: __m256d) -> Weights3 {
     let one = _mm256_set1_pd(1.0);
     let set = _mm256_set1_pd;
     // t is exactly 0 and 1 at the nodes (as in `axis_weights`).
@@ -202,13 +212,12 @@ unsafe fn fast_weights3<const HINT: bool>(
     let d10 = _mm256_add_pd(_mm256_sub_pd(t2_3, _mm256_mul_pd(t, set(4.0))), one);
     let d11 = _mm256_sub_pd(t2_3, _mm256_mul_pd(t, set(2.0)));
     let neg = set(-0.0);
-    let w = Weights3 {
+    Weights3 {
         h: [h00, _mm256_sub_pd(one, h00), h10, h11],
         dh: [d00, _mm256_xor_pd(d00, neg), d10, d11],
         l: [_mm256_sub_pd(one, t), t],
         dl: [_mm256_xor_pd(ih, neg), ih],
-    };
-    Some((base, w))
+    }
 }
 
 /// Lane `K` of each vector, broadcast (`IMM = K * 0x55`).
@@ -586,27 +595,37 @@ pub(super) unsafe fn eval3_draper<const GRAD: bool, const HINT: bool>(
 /// `out.len()` variables (records `vrec` apart) of the cell block at
 /// `base`, with the value weights `h0`, `h1` of axes 0 and 1: the vectors
 /// `u` of [`contract`] (same operations, same order, so the same bits as
-/// the generic `section3_sums`). `out[v] = [u0 lanes, u1 lanes]`.
+/// the generic `section3_sums`). `out[v] = [u0 lanes, u1 lanes]`. With
+/// `CUBIC`, also each variable's cubic in the axis-2 coordinate on the cell
+/// of width `h` into `coef[v]` (`coef.len() >= out.len()`): the generic
+/// `section3_cubic`'s operations on the lanes, so the same bits.
 #[target_feature(enable = "avx2")]
 #[inline(never)]
-pub(super) unsafe fn section3_sums(
+#[allow(clippy::too_many_arguments)]
+pub(super) unsafe fn section3_sums<const CUBIC: bool>(
     inner: &Inner,
     base: usize,
     vrec: usize,
     h0: &[f64; 4],
     h1: &[f64; 4],
+    h: f64,
     out: &mut [[[f64; 4]; 2]],
+    coef: &mut [[f64; 4]],
 ) {
     let data = &inner.data[..];
     let off = &inner.corner_off;
     debug_assert!(base + (out.len().max(1) - 1) * vrec + off[7] + 8 <= data.len());
-    let h = [
+    debug_assert!(!CUBIC || coef.len() >= out.len());
+    let hw = [
         _mm256_broadcast_sd(&h0[0]),
         _mm256_broadcast_sd(&h0[1]),
         _mm256_broadcast_sd(&h0[2]),
         _mm256_broadcast_sd(&h0[3]),
     ];
     let (a, _) = lanes(h1);
+    // [1, h, 1, h]: the slope lanes times the cell width
+    let one = 1.0;
+    let scale = _mm256_setr_pd(one, h, one, h);
     for (v, o) in out.iter_mut().enumerate() {
         // SAFETY: the record block of a cell lies inside `data` for every
         // variable of the node records (see `contract`), so every load is in
@@ -621,15 +640,40 @@ pub(super) unsafe fn section3_sums(
                 let (b0, b1) = (_mm256_loadu_pd(rb), _mm256_loadu_pd(rb.add(4)));
                 blk[cp] = _mm256_add_pd(
                     _mm256_add_pd(
-                        _mm256_add_pd(_mm256_mul_pd(a0, h[0]), _mm256_mul_pd(b0, h[1])),
-                        _mm256_mul_pd(a1, h[2]),
+                        _mm256_add_pd(_mm256_mul_pd(a0, hw[0]), _mm256_mul_pd(b0, hw[1])),
+                        _mm256_mul_pd(a1, hw[2]),
                     ),
-                    _mm256_mul_pd(b1, h[3]),
+                    _mm256_mul_pd(b1, hw[3]),
                 );
             }
             let u = fold_a(&blk, a[0], a[1]);
             _mm256_storeu_pd(o[0].as_mut_ptr(), u[0]);
             _mm256_storeu_pd(o[1].as_mut_ptr(), u[1]);
+            if CUBIC {
+                // [v0, s0, v1, s1]: v_c = u_c[0] + u_c[2], s_c = (u_c[1] + u_c[3]) h
+                let q = _mm256_mul_pd(
+                    _mm256_add_pd(
+                        _mm256_permute2f128_pd::<0x20>(u[0], u[1]),
+                        _mm256_permute2f128_pd::<0x31>(u[0], u[1]),
+                    ),
+                    scale,
+                );
+                let lo = _mm256_castpd256_pd128(q);
+                let hi = _mm256_extractf128_pd::<1>(q);
+                // [3 (v1 - v0) - 2 s0 - s1, 2 (v0 - v1) + s0 + s1], as
+                // [3, 2] (v1 - v0, v0 - v1) + (-2 s0, s0) + (-s1, s1) (a
+                // subtraction is the addition of the negated operand)
+                let d = _mm_sub_pd(_mm_unpacklo_pd(hi, lo), _mm_unpacklo_pd(lo, hi));
+                let m = _mm_mul_pd(d, _mm_setr_pd(3.0, 2.0));
+                let s0 = _mm_mul_pd(_mm_unpackhi_pd(lo, lo), _mm_setr_pd(-2.0, 1.0));
+                let s1 = _mm_mul_pd(_mm_unpackhi_pd(hi, hi), _mm_setr_pd(-1.0, 1.0));
+                let c23 = _mm_add_pd(_mm_add_pd(m, s0), s1);
+                // SAFETY: `coef[v]` exists (`coef.len() >= out.len()`) and
+                // holds 4 f64.
+                let c = coef.get_unchecked_mut(v).as_mut_ptr();
+                _mm_storeu_pd(c, lo);
+                _mm_storeu_pd(c.add(2), c23);
+            }
         }
     }
 }
@@ -667,4 +711,195 @@ pub(super) unsafe fn section3_eval(
         unsafe { _mm_storeu_pd(out.as_mut_ptr(), sum) };
         (*v, *d) = (out[0], out[1]);
     }
+}
+
+/// The lane-packed weights of a point on the cells `c[k] = (cell, lo,
+/// hi, 1 / width)` of lanes `k = 0..4`: `None` unless every coordinate
+/// lies inside its axis (`lo <= x <= hi`, not NaN).
+#[inline(always)]
+unsafe fn inside_weights(x: [f64; 4], c: &[(usize, f64, f64, f64); 4]) -> Option<Weights3> {
+    let xv = _mm256_set_pd(x[3], x[2], x[1], x[0]);
+    let x0 = _mm256_set_pd(c[3].1, c[2].1, c[1].1, c[0].1);
+    let x1 = _mm256_set_pd(c[3].2, c[2].2, c[1].2, c[0].2);
+    let ih = _mm256_set_pd(c[3].3, c[2].3, c[1].3, c[0].3);
+    let inside = _mm256_and_pd(
+        _mm256_cmp_pd::<_CMP_GE_OQ>(xv, x0),
+        _mm256_cmp_pd::<_CMP_LE_OQ>(xv, x1),
+    );
+    if _mm256_movemask_pd(inside) != 0xF {
+        return None;
+    }
+    Some(lane_weights(xv, x0, x1, ih))
+}
+
+/// The weights shared by every table of a [`flat_contract`] at one point:
+/// axis 0's four value weights broadcast (`h0`, and `d0` for the
+/// derivative) and the last axis' two value weights (lane 2), broadcast
+/// over a 128-bit pair (`q`).
+struct FlatShared {
+    h0: [__m256d; 4],
+    d0: [__m256d; 4],
+    q: [__m128d; 2],
+}
+
+#[inline(always)]
+unsafe fn flat_shared<const GRAD: bool>(w: &Weights3) -> FlatShared {
+    let lo = |v: __m256d| _mm256_castpd256_pd128(_mm256_permute4x64_pd::<0xAA>(v));
+    FlatShared {
+        h0: bcast::<0x00, 4>(&w.h),
+        d0: if GRAD { bcast::<0x00, 4>(&w.dh) } else { w.dh },
+        q: [lo(w.h[0]), lo(w.h[1])],
+    }
+}
+
+/// Axis 1's weights for the flat blocks, `[w0, w2, w1, w3]` of lane 1
+/// (`SEL = 0x20`) or lane 3 (`SEL = 0x31`) of the lane-packed weights `w`.
+#[inline(always)]
+unsafe fn flat_rows<const SEL: i32>(w: &[__m256d; 4]) -> __m256d {
+    // [w0_1, w2_1, w0_3, w2_3] and [w1_1, w3_1, w1_3, w3_3]
+    let e = _mm256_unpackhi_pd(w[0], w[2]);
+    let o = _mm256_unpackhi_pd(w[1], w[3]);
+    _mm256_permute2f128_pd::<SEL>(e, o)
+}
+
+/// Contract the two lanes pairs of `v` with axis 1's weights `w1` (lanes
+/// `[c1 = 0, d1 = 0], [0, 1], [1, 0], [1, 1]`) and fold the result with the
+/// last axis' value weights: `[s0 q0 + s0 q1, s2 q0 + s2 q1]` with `s0 =
+/// v0 w0 + v2 w1`, `s2 = v1 w2 + v3 w3`.
+#[inline(always)]
+unsafe fn flat_fold(v: __m256d, w1: __m256d, q: &[__m128d; 2]) -> __m128d {
+    let m = _mm256_mul_pd(v, w1);
+    let s = _mm_add_pd(_mm256_castpd256_pd128(m), _mm256_extractf128_pd::<1>(m));
+    _mm_add_pd(_mm_mul_pd(s, q[0]), _mm_mul_pd(s, q[1]))
+}
+
+/// One variable of a 3-D tensor table with a degenerate last axis, from its
+/// 2-D cell block `blk` (layout in `crate::degenerate`): the value, and the
+/// gradient in `grad[..3]` when `GRAD`. Axis 1's weights are `w1` (`dw1`:
+/// their derivatives), packed by [`flat_rows`].
+///
+/// Same bits as [`contract`] on the 3-D records, up to the sign of an exact
+/// zero. With the records equal along the last axis, the 3-D kernel's two
+/// partial sums `u[0]`, `u[1]` (corner 0 and 1 along the last axis) are the
+/// same bits, and their lanes 1 and 3 (derivative along the last axis) are
+/// sums of products of zero records, i.e. `+-0`. Its lanes 0 and 2 are
+/// computed here by the same operations in the same order: stage 0 along
+/// axis 0 (`((a0 h0 + b0 h1) + a1 h2) + b1 h3`, one lane per corner and
+/// derivative along axis 1), `fold_a` (`v0 w0 + v1 w1` per lane), `fold_b`
+/// (`u0 q0 + u1 q1`, here `s q0 + s q1`). The 3-D value `(p0 + p1) + (p2 +
+/// p3)` with `p1`, `p3` zeros is `p0 + p2` exactly unless both are zeros
+/// (then a zero of either sign). The derivative along the last axis is
+/// `(p0 + p1) + (p2 + p3)` with `p0 = u0 d + u0 (-d)`, `p2` alike, i.e.
+/// `+0`, and `p1`, `p3` zeros: `+0` (a point inside the last axis).
+#[inline(always)]
+unsafe fn flat_contract<const GRAD: bool>(
+    blk: *const f64,
+    sh: &FlatShared,
+    w1: __m256d,
+    dw1: __m256d,
+    grad: &mut [f64],
+) -> f64 {
+    let (a0, b0) = (_mm256_loadu_pd(blk), _mm256_loadu_pd(blk.add(4)));
+    let (a1, b1) = (_mm256_loadu_pd(blk.add(8)), _mm256_loadu_pd(blk.add(12)));
+    let v = dot4(a0, b0, a1, b1, &sh.h0);
+    let p = flat_fold(v, w1, &sh.q);
+    if GRAD {
+        let g = dot4(a0, b0, a1, b1, &sh.d0);
+        let pg = flat_fold(g, w1, &sh.q);
+        let pd = flat_fold(v, dw1, &sh.q);
+        let mut out = [0.0; 4];
+        _mm_storeu_pd(out.as_mut_ptr(), _mm_hadd_pd(p, pg));
+        _mm_storeu_pd(out.as_mut_ptr().add(2), _mm_hadd_pd(pd, pd));
+        grad[0] = out[1];
+        grad[1] = out[2];
+        grad[2] = 0.0;
+        out[0]
+    } else {
+        _mm_cvtsd_f64(_mm_hadd_pd(p, p))
+    }
+}
+
+/// Every variable of one flat table (blocks `blocks`, `values.len()`
+/// variables) at the lane-packed weights `w`, axis 1 in lane 1 (`SEL =
+/// 0x20`) or lane 3 (`SEL = 0x31`).
+#[inline(always)]
+unsafe fn flat_all<const GRAD: bool, const SEL: i32>(
+    blocks: &[f64],
+    sh: &FlatShared,
+    w: &Weights3,
+    values: &mut [f64],
+    grads: &mut [f64],
+) {
+    debug_assert!(blocks.len() >= values.len() * BLOCK);
+    let w1 = flat_rows::<SEL>(&w.h);
+    let dw1 = if GRAD { flat_rows::<SEL>(&w.dh) } else { w1 };
+    for (v, out) in values.iter_mut().enumerate() {
+        let g: &mut [f64] = if GRAD {
+            &mut grads[v * 3..v * 3 + 3]
+        } else {
+            &mut []
+        };
+        // SAFETY: `blocks` holds `BLOCK` f64 per variable.
+        *out = flat_contract::<GRAD>(blocks.as_ptr().add(v * BLOCK), sh, w1, dw1, g);
+    }
+}
+
+/// Several variables of a 3-D tensor `MultiTable` whose last axis is
+/// degenerate ([`DegenerateLast`]), from its 2-D cell blocks (see
+/// [`flat_contract`]: the bits of [`multi3`], up to the sign of an exact
+/// zero) for a point inside the table; [`multi3`] otherwise.
+#[target_feature(enable = "avx2")]
+#[inline(never)]
+pub(super) unsafe fn flat3<const GRAD: bool>(
+    inner: &Inner,
+    flat: &DegenerateLast,
+    vrec: usize,
+    x: &[f64],
+    values: &mut [f64],
+    grads: &mut [f64],
+) -> Result<AxisMask, TableError> {
+    let ax = &inner.axes[..3];
+    let c2 = ax[2].locate(x[2], None);
+    // lane 3 (unused) repeats lane 2: no constant lane to build (a zero lane
+    // compiles to a `vmovq` register form that valgrind 3.19 cannot decode)
+    let c = [ax[0].locate(x[0], None), ax[1].locate(x[1], None), c2, c2];
+    if let Some(w) = inside_weights([x[0], x[1], x[2], x[2]], &c) {
+        let sh = flat_shared::<GRAD>(&w);
+        flat_all::<GRAD, 0x20>(flat.blocks(c[0].0, c[1].0), &sh, &w, values, grads);
+        return Ok(AxisMask(0));
+    }
+    multi3::<GRAD>(inner, vrec, x, values, grads)
+}
+
+/// Two flat tables `a`, `b` (3-D, degenerate last axis) with the same axes
+/// 0 and 2 at one point `x`: one set of lane-packed weights (lane 0 = axis 0,
+/// 1 = `a`'s axis 1, 2 = axis 2, 3 = `b`'s axis 1) for both, the same bits
+/// as [`flat3`] on each (the lanes are independent). `false` (nothing
+/// written) when some coordinate is out of range or NaN.
+#[target_feature(enable = "avx2")]
+#[inline(never)]
+#[allow(clippy::too_many_arguments)]
+pub(super) unsafe fn pair3<const GRAD: bool>(
+    a: (&Inner, &DegenerateLast),
+    b: (&Inner, &DegenerateLast),
+    x: &[f64],
+    va: &mut [f64],
+    ga: &mut [f64],
+    vb: &mut [f64],
+    gb: &mut [f64],
+) -> bool {
+    let ax = &a.0.axes[..3];
+    let c = [
+        ax[0].locate(x[0], None),
+        ax[1].locate(x[1], None),
+        ax[2].locate(x[2], None),
+        b.0.axes[1].locate(x[1], None),
+    ];
+    let Some(w) = inside_weights([x[0], x[1], x[2], x[1]], &c) else {
+        return false;
+    };
+    let sh = flat_shared::<GRAD>(&w);
+    flat_all::<GRAD, 0x20>(a.1.blocks(c[0].0, c[1].0), &sh, &w, va, ga);
+    flat_all::<GRAD, 0x31>(b.1.blocks(c[0].0, c[3].0), &sh, &w, vb, gb);
+    true
 }
