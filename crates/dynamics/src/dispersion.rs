@@ -187,9 +187,11 @@ impl Perturbation {
         for m in &self.modes {
             let (mut s, mut c) = (m.wavenumber * lo + m.phase).sin_cos();
             let (sr, cr) = (m.wavenumber * h).sin_cos();
+            // `amplitude * wavenumber * s` associates left: the same bits with the product hoisted
+            let (a, aw) = (m.amplitude, m.amplitude * m.wavenumber);
             for k in knots.iter_mut() {
-                k.0 += m.amplitude * c;
-                k.1 -= m.amplitude * m.wavenumber * s;
+                k.0 += a * c;
+                k.1 -= aw * s;
                 (s, c) = (s * cr + c * sr, c * cr - s * sr);
             }
         }

@@ -889,7 +889,13 @@ pub fn fly_closed_loop(
     let nb = w.ts.len();
     let xf = w.ys[(nb - 1) * N..nb * N].to_vec();
     let qdot_end = r.qdot_true(&xf);
-    Ok(replay::outcome(p, &*w, r.x0[6], |x| r.q_true(x), qdot_end))
+    Ok(replay::outcome(
+        p,
+        &*w,
+        r.x0[6],
+        |x| r.q_true_value(x),
+        qdot_end,
+    ))
 }
 
 #[cfg(test)]

@@ -98,7 +98,7 @@ pub fn resolve(
     let xf = sweep.state(nb - 1).to_vec();
     let qdot_end = r.qdot_true(&xf);
     Ok((
-        replay::outcome(p, &sweep, r.x0[6], |x| r.q_true(x), qdot_end),
+        replay::outcome(p, &sweep, r.x0[6], |x| r.q_true_value(x), qdot_end),
         figures,
     ))
 }

@@ -253,7 +253,7 @@ pub fn fly_sample(
     let nb = sweep.n_boundaries();
     let xf = sweep.state(nb - 1).to_vec();
     let qdot_end = r.qdot_true(&xf);
-    Ok(outcome(p, sweep, r.x0[6], |x| r.q_true(x), qdot_end))
+    Ok(outcome(p, sweep, r.x0[6], |x| r.q_true_value(x), qdot_end))
 }
 
 /// A flown trajectory: states and times at the step boundaries, and the cutoff time.
@@ -432,6 +432,18 @@ impl<'a> Replay<'a> {
         // the propellant from the sample's own initial mass (the leg's is the nominal's)
         v[crate::legs::channels::PROPELLANT_LB] = (self.x0[6] - x[6]) * G0_FT_S2;
         v
+    }
+
+    /// [`Replay::q_true`] without side effects or memory: the density ratio's value alone (not
+    /// set in the model) and the atmosphere without its per-thread memory (the figures of the
+    /// flown boundaries, each at a new altitude); the same bits.
+    pub(crate) fn q_true_value(&self, x: &[f64]) -> f64 {
+        let o = &self.model.options;
+        let h = x[0] - o.planet.r_ref_ft;
+        let k = 1.0 + self.density.value(h);
+        let rho = o.atmosphere.eval_uncached(h).density_slug_ft3;
+        let vv = x[3] * x[3] + x[4] * x[4] + x[5] * x[5];
+        k * (0.5 * rho * vv)
     }
 
     /// True Q \[psf\].
