@@ -586,6 +586,34 @@ fn replay_jacobians_match_finite_differences() {
     }
 }
 
+/// The study's fast paths give the bits of the general ones (every dispersion on, states along
+/// the nominal): the flown boundaries' true Q without side effects, the Q hold on the model's
+/// own air data, and that air data against the atmosphere's.
+#[test]
+fn fast_paths_give_the_general_paths_bits() {
+    let nom = nominal();
+    let leg = nom.template.build();
+    let cfg = study(ALL_ON);
+    let mut s = Sweep::new(&leg);
+    fly_nominal(&leg, &nom.controls, nom.method, &mut s).unwrap();
+    let mut checked = 0;
+    for i in 0..4 {
+        let sample = dispersion::draw(&cfg.study, i);
+        for b in (0..s.n_boundaries()).step_by(7) {
+            let x = s.state(b).to_vec();
+            for (k, [a, f]) in hsv_cli::study::replay::fast_path_pairs(&leg, &sample, &x)
+                .into_iter()
+                .enumerate()
+            {
+                assert!(a.is_finite(), "sample {i} boundary {b} pair {k}: {a}");
+                assert_eq!(a.to_bits(), f.to_bits(), "sample {i} boundary {b} pair {k}");
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked > 100, "{checked}");
+}
+
 /// Re-optimization: with a zero dispersion the warm start is the converged nominal and the
 /// solve stops at iteration 0 with the nominal's figures exactly; under small dispersions a
 /// few samples re-solve (fast settings) and the propellant distribution is reported.

@@ -641,6 +641,30 @@ impl Problem for Replay<'_> {
     }
 }
 
+/// The figures that the study's fast paths compute instead of the general ones, both ways, at
+/// the augmented state `x` of leg `p` under `sample` (tests; each pair must
+/// hold the same bits):
+/// `[Replay::q_true, Replay::q_true_value]` (the flown boundaries' Q),
+/// `[LegProblem::q_hold, LegProblem::q_hold_of_air]` with the model's own air data, and the
+/// air data of [`Model7::f_and_air`] against [`LegProblem::air_at`] (density, its slope, Q,
+/// Mach).
+pub fn fast_path_pairs(p: &LegProblem, sample: &Sample, x: &[f64]) -> [[f64; 2]; 6] {
+    let r = Replay::new(p, sample);
+    let q = [r.q_true(x), r.q_true_value(x)];
+    let (x7, u7) = Replay::split(x);
+    let (f7, air) = p.with_ctx(|c| p.model.f_and_air(&x7, &u7, c));
+    let hold = [p.q_hold(x, &f7), p.q_hold_of_air(x, &f7, &air)];
+    let a = p.air_at(x);
+    [
+        q,
+        hold,
+        [air.density_slug_ft3, a.density_slug_ft3],
+        [air.drho_dh, a.drho_dh],
+        [air.q_psf, a.q_psf],
+        [air.mach, a.mach],
+    ]
+}
+
 /// Largest relative error of the replay problem's analytic `f_x`, `f_u` and `Psi_x` (the
 /// dispersed model with the density ratio's altitude slope) against central differences
 /// ([`hsv_dynamics::fd`]) at `(x, u)`, for the sample `sample` of leg `p` (tests).
