@@ -184,10 +184,39 @@ impl Perturbation {
         // each mode by rotation from knot to knot (one sin_cos per mode, not per knot; the
         // rounding drift over 1e5 knots is ~1e-11 of the amplitude)
         let mut knots = vec![(0.0, 0.0); n + 1];
-        for m in &self.modes {
+        // Modes in groups of `LANES`, each group's rotations advanced together knot by knot:
+        // the rotations are independent recurrences, so interleaving them hides their latency
+        // (one mode alone is a chain of dependent multiply-adds), while each knot still sums
+        // the modes in their order (mode 0, 1, 2, ...): the same operations in the same order
+        // as one mode at a time, so the same bits.
+        const LANES: usize = 4;
+        let mut groups = self.modes.chunks_exact(LANES);
+        for g in &mut groups {
+            let mut s = [0.0; LANES];
+            let mut c = [0.0; LANES];
+            let mut sr = [0.0; LANES];
+            let mut cr = [0.0; LANES];
+            let mut a = [0.0; LANES];
+            let mut aw = [0.0; LANES];
+            for (l, m) in g.iter().enumerate() {
+                (s[l], c[l]) = (m.wavenumber * lo + m.phase).sin_cos();
+                (sr[l], cr[l]) = (m.wavenumber * h).sin_cos();
+                // `amplitude * wavenumber * s` associates left: the same bits, product hoisted
+                (a[l], aw[l]) = (m.amplitude, m.amplitude * m.wavenumber);
+            }
+            for k in knots.iter_mut() {
+                for l in 0..LANES {
+                    k.0 += a[l] * c[l];
+                    k.1 -= aw[l] * s[l];
+                }
+                for l in 0..LANES {
+                    (s[l], c[l]) = (s[l] * cr[l] + c[l] * sr[l], c[l] * cr[l] - s[l] * sr[l]);
+                }
+            }
+        }
+        for m in groups.remainder() {
             let (mut s, mut c) = (m.wavenumber * lo + m.phase).sin_cos();
             let (sr, cr) = (m.wavenumber * h).sin_cos();
-            // `amplitude * wavenumber * s` associates left: the same bits with the product hoisted
             let (a, aw) = (m.amplitude, m.amplitude * m.wavenumber);
             for k in knots.iter_mut() {
                 k.0 += a * c;
@@ -752,6 +781,47 @@ mod tests {
                 "{x}: {fd} vs {:?}",
                 t.eval(x)
             );
+        }
+    }
+
+    /// The tabulation advances its modes four at a time; each knot must still sum the modes in
+    /// their order, one mode at a time: the same bits as that plain loop, for every count of
+    /// modes (whole groups, a remainder, both).
+    #[test]
+    fn tabulation_in_groups_gives_the_plain_loops_bits() {
+        for k in 1..=9 {
+            let modes: Vec<FourierMode> = (0..k)
+                .map(|i| {
+                    let s = (31 * k + i) as f64;
+                    FourierMode {
+                        amplitude: 0.01 + 0.003 * s.sin(),
+                        wavenumber: (0.3 + 0.2 * (1.3 * s).cos())
+                            * if i % 2 == 0 { 1.0 } else { -1.0 },
+                        phase: s,
+                    }
+                })
+                .collect();
+            let (lo, hi, step) = (0.0, 30.0, 0.125);
+            let t = Perturbation::from_modes(0.0, modes.clone()).tabulate(lo, hi, step, 10_000);
+            let n = ((hi - lo) / step).ceil() as usize;
+            let h = (hi - lo) / n as f64;
+            let mut knots = vec![(0.0f64, 0.0f64); n + 1];
+            for m in &modes {
+                let (mut s, mut c) = (m.wavenumber * lo + m.phase).sin_cos();
+                let (sr, cr) = (m.wavenumber * h).sin_cos();
+                for kn in knots.iter_mut() {
+                    kn.0 += m.amplitude * c;
+                    kn.1 -= m.amplitude * m.wavenumber * s;
+                    (s, c) = (s * cr + c * sr, c * cr - s * sr);
+                }
+            }
+            let g = t.grid.as_ref().unwrap();
+            assert_eq!(g.coef.len(), n, "{k} modes");
+            for (i, w) in knots.windows(2).enumerate() {
+                let want = Grid::cell_cubic(w[0], w[1], h);
+                let bits = |c: &[f64; 4]| c.map(f64::to_bits);
+                assert_eq!(bits(&g.coef[i]), bits(&want), "{k} modes, cell {i}");
+            }
         }
     }
 
