@@ -581,8 +581,13 @@ fn replay_jacobians_match_finite_differences() {
         let x = s.state(b).to_vec();
         nom.controls.eval(s.time(b), &mut u);
         let [ef, ep] = hsv_cli::study::replay::replay_jacobian_error(&leg, &sample, &x, &u);
-        println!("sample {i}, boundary {b}: f_x/f_u error {ef:.2e}, Psi_x error {ep:.2e}");
+        let [el, ec] = hsv_cli::study::replay::replay_cost_gradient_error(&leg, &sample, &x, &u);
+        println!(
+            "sample {i}, boundary {b}: f_x/f_u error {ef:.2e}, Psi_x error {ep:.2e}, \
+             L_x/L_u error {el:.2e}, c_x error {ec:.2e}"
+        );
         assert!(ef < 1e-4 && ep < 1e-4, "{ef:e} {ep:e}");
+        assert!(el < 1e-4 && ec < 1e-4, "{el:e} {ec:e}");
     }
 }
 
@@ -637,16 +642,31 @@ fn reoptimize_zero_dispersion_and_small_dispersions() {
         let r = pair[1].record.outcome.as_ref().unwrap();
         let f = pair[1].solve.unwrap();
         println!(
-            "sample {}: open loop {:.1} lb, miss {:.2}; re-optimized {:.1} lb, miss {:.3}, {} iterations, converged {}",
+            "sample {}: open loop {:.1} lb, miss {:.2}, |Q - Q_D| > 5 psf for {:.1} s; \
+             re-optimized {:.1} lb, miss {:.3}, {:.1} s, Q {:.1}-{:.1} psf, {} iterations, \
+             converged {} (leg {:.1} s)",
             pair[0].record.index,
             o.propellant_lb,
             o.miss_tol,
+            o.time_outside_5psf_s,
             r.propellant_lb,
             r.miss_tol,
+            r.time_outside_5psf_s,
+            r.q_min_psf,
+            r.q_max_psf,
             f.iterations,
-            f.converged
+            f.converged,
+            r.final_time_s
         );
         assert!(r.miss_tol < o.miss_tol, "{r:?} vs {o:?}");
+        // the re-solve holds the TRUE dynamic pressure (the dispersed density) near Q_D: its
+        // running cost and path constraints see the sample's air, not the model atmosphere
+        assert!(
+            r.time_outside_5psf_s < 0.05 * r.final_time_s,
+            "{} s of {} s outside 5 psf",
+            r.time_outside_5psf_s,
+            r.final_time_s
+        );
     }
     let summary = output::summarize_modes(nom, &recs, 2);
     assert_eq!(summary.modes, vec!["open_loop", "reoptimize"]);

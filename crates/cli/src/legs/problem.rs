@@ -270,15 +270,17 @@ impl LegProblem {
     /// (`d rho/dh`), the air-relative speed (= Earth-relative, no wind) and,
     /// for the windward model, the flown alpha `x[7]`.
     pub fn heat_flux_and_grad(&self, x: &[f64]) -> (f64, [f64; N]) {
-        let o = &self.model.options;
-        let at = o.atmosphere.eval(x[0] - o.planet.r_ref_ft);
+        self.heat_flux_and_grad_in(x, self.density(x))
+    }
+
+    /// [`LegProblem::heat_flux_and_grad`] in the air `(rho [slug/ft^3], d rho/dh [slug/ft^4])`
+    /// at `x` (the model atmosphere's, [`LegProblem::density`]; a study's replay passes the
+    /// dispersed one).
+    pub fn heat_flux_and_grad_in(&self, x: &[f64], (rho, drho_dh): (f64, f64)) -> (f64, [f64; N]) {
         let v = (x[3] * x[3] + x[4] * x[4] + x[5] * x[5]).sqrt();
-        let h = self
-            .heat
-            .heating
-            .heat_flux(self.heat.model, at.density_slug_ft3, v, x[7]);
+        let h = self.heat.heating.heat_flux(self.heat.model, rho, v, x[7]);
         let mut g = [0.0; N];
-        g[0] = h.dq_dh(at.drho_dh);
+        g[0] = h.dq_dh(drho_dh);
         if v > 0.0 {
             for i in 3..6 {
                 g[i] = h.dq_dv * x[i] / v;
@@ -488,14 +490,25 @@ impl LegProblem {
         )
     }
 
-    /// Q \[psf\] and dQ/dx (9) at an augmented state.
-    pub fn q_and_grad(&self, x: &[f64]) -> (f64, [f64; N]) {
+    /// The model atmosphere's density \[slug/ft^3\] and its altitude slope \[slug/ft^4\] at an
+    /// augmented state: the air the leg's Q, heat flux, running cost and path constraints see.
+    pub fn density(&self, x: &[f64]) -> (f64, f64) {
         let o = &self.model.options;
         let at = o.atmosphere.eval(x[0] - o.planet.r_ref_ft);
+        (at.density_slug_ft3, at.drho_dh)
+    }
+
+    /// Q \[psf\] and dQ/dx (9) at an augmented state.
+    pub fn q_and_grad(&self, x: &[f64]) -> (f64, [f64; N]) {
+        self.q_and_grad_in(x, self.density(x))
+    }
+
+    /// [`LegProblem::q_and_grad`] in the air `(rho, d rho/dh)` at `x` (see
+    /// [`LegProblem::heat_flux_and_grad_in`]).
+    pub fn q_and_grad_in(&self, x: &[f64], (rho, drho_dh): (f64, f64)) -> (f64, [f64; N]) {
         let vv = x[3] * x[3] + x[4] * x[4] + x[5] * x[5];
-        let rho = at.density_slug_ft3;
         let mut g = [0.0; N];
-        g[0] = 0.5 * at.drho_dh * vv;
+        g[0] = 0.5 * drho_dh * vv;
         g[3] = rho * x[3];
         g[4] = rho * x[4];
         g[5] = rho * x[5];
@@ -541,6 +554,80 @@ impl LegProblem {
         self.ctx.borrow().log.to_string()
     }
 
+    /// The running cost (Problem::running_cost) in the air `air = (rho, d rho/dh)` at `x`
+    /// (see [`LegProblem::heat_flux_and_grad_in`]): the command smoothing, and on leg 2
+    /// `K_Q (Q - Q_ref)^2` (Eq V.107).
+    pub fn running_cost_in(&self, x: &[f64], u: &[f64], air: (f64, f64)) -> f64 {
+        let (ls, _) = self.smoothing(x, u);
+        if self.leg == 2 {
+            let (q, _) = self.q_and_grad_in(x, air);
+            let d = q - self.q_ref_and_grad(x).0;
+            ls + self.k_q * d * d
+        } else {
+            ls
+        }
+    }
+    /// The running cost's gradients in the air `air` at `x` (see [`LegProblem::running_cost_in`]).
+    pub fn running_cost_gradients_in(
+        &self,
+        x: &[f64],
+        u: &[f64],
+        air: (f64, f64),
+        lx: &mut [f64],
+        lu: &mut [f64],
+    ) {
+        let (_, g) = self.smoothing(x, u);
+        lu[0] = g[0];
+        lu[1] = g[1];
+        lx[8] = -g[0];
+        lx[7] = -g[1];
+        if self.leg == 2 {
+            let (q, qx) = self.q_and_grad_in(x, air);
+            let (q_ref, rx) = self.q_ref_and_grad(x);
+            let k = 2.0 * self.k_q * (q - q_ref);
+            for i in 0..N {
+                lx[i] += k * (qx[i] - rx[i]);
+            }
+        }
+    }
+    /// The path inequalities (Problem::inequalities) in the air `air = (rho, d rho/dh)` at `x`
+    /// (see [`LegProblem::heat_flux_and_grad_in`]).
+    pub fn inequalities_in(&self, x: &[f64], air: (f64, f64), c: &mut [f64]) {
+        c[0] = (x[8] * x[8] - self.phi_max) / PHI_PEN_SCALE;
+        if self.leg == 1 {
+            let (q, _) = self.q_and_grad_in(x, air);
+            c[1] = q - self.q_d_psf;
+            c[2] = (self.model.options.planet.r_ref_ft - x[0]) / GROUND_PEN_SCALE_FT;
+        }
+        if let (true, Some(a)) = (self.alpha_penalty_on(), self.alpha_min_rad) {
+            let k = if self.leg == 1 { 3 } else { 1 };
+            c[k] = (a - x[7]) / ALPHA_PEN_SCALE_RAD;
+        }
+        if let (Some(k), Some(lim)) = (self.heat_index(), self.heat.limit_btu_ft2_s) {
+            let (q, _) = self.heat_flux_and_grad_in(x, air);
+            c[k] = (q / lim - 1.0) / HEAT_PEN_SCALE;
+        }
+    }
+    /// The path inequalities' state Jacobian in the air `air` at `x` (they do not depend on the
+    /// controls).
+    pub fn inequality_jacobians_in(&self, x: &[f64], air: (f64, f64), cx: &mut [f64]) {
+        cx[8] = 2.0 * x[8] / PHI_PEN_SCALE;
+        if self.leg == 1 {
+            let (_, qx) = self.q_and_grad_in(x, air);
+            cx[N..2 * N].copy_from_slice(&qx);
+            cx[2 * N] = -1.0 / GROUND_PEN_SCALE_FT;
+        }
+        if self.alpha_penalty_on() {
+            let k = if self.leg == 1 { 3 } else { 1 };
+            cx[k * N + 7] = -1.0 / ALPHA_PEN_SCALE_RAD;
+        }
+        if let (Some(k), Some(lim)) = (self.heat_index(), self.heat.limit_btu_ft2_s) {
+            let (_, qx) = self.heat_flux_and_grad_in(x, air);
+            for (j, g) in qx.iter().enumerate() {
+                cx[k * N + j] = g / (lim * HEAT_PEN_SCALE);
+            }
+        }
+    }
     fn smoothing(&self, x: &[f64], u: &[f64]) -> (f64, [f64; 2]) {
         command_smoothing(self.k_s, x, u)
     }
@@ -609,14 +696,7 @@ impl Problem for LegProblem {
         fu[8 * M] = 1.0 / self.lag_s;
     }
     fn running_cost(&self, _t: f64, x: &[f64], u: &[f64], _phase: usize) -> f64 {
-        let (ls, _) = self.smoothing(x, u);
-        if self.leg == 2 {
-            let (q, _) = self.q_and_grad(x);
-            let d = q - self.q_ref_and_grad(x).0;
-            ls + self.k_q * d * d
-        } else {
-            ls
-        }
+        self.running_cost_in(x, u, self.density(x))
     }
     fn running_cost_gradients(
         &self,
@@ -627,19 +707,7 @@ impl Problem for LegProblem {
         lx: &mut [f64],
         lu: &mut [f64],
     ) {
-        let (_, g) = self.smoothing(x, u);
-        lu[0] = g[0];
-        lu[1] = g[1];
-        lx[8] = -g[0];
-        lx[7] = -g[1];
-        if self.leg == 2 {
-            let (q, qx) = self.q_and_grad(x);
-            let (q_ref, rx) = self.q_ref_and_grad(x);
-            let k = 2.0 * self.k_q * (q - q_ref);
-            for i in 0..N {
-                lx[i] += k * (qx[i] - rx[i]);
-            }
-        }
+        self.running_cost_gradients_in(x, u, self.density(x), lx, lu)
     }
     fn hamiltonian_uu(
         &self,
@@ -658,20 +726,7 @@ impl Problem for LegProblem {
         self.k_s > 0.0
     }
     fn inequalities(&self, _t: f64, x: &[f64], _u: &[f64], _phase: usize, c: &mut [f64]) {
-        c[0] = (x[8] * x[8] - self.phi_max) / PHI_PEN_SCALE;
-        if self.leg == 1 {
-            let (q, _) = self.q_and_grad(x);
-            c[1] = q - self.q_d_psf;
-            c[2] = (self.model.options.planet.r_ref_ft - x[0]) / GROUND_PEN_SCALE_FT;
-        }
-        if let (true, Some(a)) = (self.alpha_penalty_on(), self.alpha_min_rad) {
-            let k = if self.leg == 1 { 3 } else { 1 };
-            c[k] = (a - x[7]) / ALPHA_PEN_SCALE_RAD;
-        }
-        if let (Some(k), Some(lim)) = (self.heat_index(), self.heat.limit_btu_ft2_s) {
-            let (q, _) = self.heat_flux_and_grad(x);
-            c[k] = (q / lim - 1.0) / HEAT_PEN_SCALE;
-        }
+        self.inequalities_in(x, self.density(x), c)
     }
     fn inequality_jacobians(
         &self,
@@ -682,22 +737,7 @@ impl Problem for LegProblem {
         cx: &mut [f64],
         _cu: &mut [f64],
     ) {
-        cx[8] = 2.0 * x[8] / PHI_PEN_SCALE;
-        if self.leg == 1 {
-            let (_, qx) = self.q_and_grad(x);
-            cx[N..2 * N].copy_from_slice(&qx);
-            cx[2 * N] = -1.0 / GROUND_PEN_SCALE_FT;
-        }
-        if self.alpha_penalty_on() {
-            let k = if self.leg == 1 { 3 } else { 1 };
-            cx[k * N + 7] = -1.0 / ALPHA_PEN_SCALE_RAD;
-        }
-        if let (Some(k), Some(lim)) = (self.heat_index(), self.heat.limit_btu_ft2_s) {
-            let (_, qx) = self.heat_flux_and_grad(x);
-            for (j, g) in qx.iter().enumerate() {
-                cx[k * N + j] = g / (lim * HEAT_PEN_SCALE);
-            }
-        }
+        self.inequality_jacobians_in(x, self.density(x), cx)
     }
     fn terminal_cost(&self, _t: f64, x: &[f64]) -> f64 {
         self.propellant_lb(x)

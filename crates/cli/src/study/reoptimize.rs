@@ -6,7 +6,10 @@
 //! The solve's problem is the replay problem ([`super::replay`]): the nominal leg's costs,
 //! cutoff and control law (lag, Q hold sensing the true Q) over the dispersed vehicle
 //! ([`hsv_dynamics::dispersion::Dispersed`]) and the sample's density ratio `k(h)`, with the
-//! terminal constraints on the true Q and dQ/dt. Its Jacobians are the leg's analytic ones over
+//! terminal constraints on the true Q and dQ/dt, and the running cost (leg 2's
+//! `K_Q (Q - Q_ref)^2`, Eq V.107) and path constraints (leg 1's `Q <= Q_D`, the heat-flux
+//! limit) in the true air `(k rho, k' rho + k rho')`, so that a re-planned sample holds the
+//! dynamic pressure it really flies. Its Jacobians are the leg's analytic ones over
 //! the dispersed model plus the density ratio's altitude slope
 //! ([`hsv_dynamics::dispersion::density_ratio_partial`]), checked against finite differences
 //! (`crates/cli/tests/study.rs`). The mesh is the nominal's final mesh (no refinement).

@@ -446,6 +446,18 @@ impl<'a> Replay<'a> {
         k * (0.5 * rho * vv)
     }
 
+    /// The true (dispersed) density and its altitude slope at `x`, `(k rho, k' rho + k rho')`
+    /// from the model atmosphere's `(rho, rho')` and the density ratio `k(h)`: the air of the
+    /// replay's running cost and path constraints (a re-optimized sample must hold the TRUE Q
+    /// near Q_D, and on leg 1 keep it below Q_D). Zero dispersion: `k = 1`, `k' = 0`, the
+    /// model's values bit for bit.
+    fn true_density(&self, x: &[f64]) -> (f64, f64) {
+        let (p, dp) = self.density.eval(x[0] - self.model.options.planet.r_ref_ft);
+        let k = 1.0 + p;
+        let (rho, drho) = self.leg.density(x);
+        (k * rho, k * drho + dp * rho)
+    }
+
     /// True Q \[psf\].
     pub(crate) fn q_true(&self, x: &[f64]) -> f64 {
         let (k, _) = self.set_density(x);
@@ -560,14 +572,15 @@ impl Problem for Replay<'_> {
     }
     fn running_cost_gradients(
         &self,
-        t: f64,
+        _t: f64,
         x: &[f64],
         u: &[f64],
-        phase: usize,
+        _phase: usize,
         lx: &mut [f64],
         lu: &mut [f64],
     ) {
-        self.leg.running_cost_gradients(t, x, u, phase, lx, lu)
+        self.leg
+            .running_cost_gradients_in(x, u, self.true_density(x), lx, lu)
     }
     fn hamiltonian_uu(
         &self,
@@ -582,14 +595,15 @@ impl Problem for Replay<'_> {
     }
     fn inequality_jacobians(
         &self,
-        t: f64,
+        _t: f64,
         x: &[f64],
-        u: &[f64],
-        phase: usize,
+        _u: &[f64],
+        _phase: usize,
         cx: &mut [f64],
-        cu: &mut [f64],
+        _cu: &mut [f64],
     ) {
-        self.leg.inequality_jacobians(t, x, u, phase, cx, cu)
+        self.leg
+            .inequality_jacobians_in(x, self.true_density(x), cx)
     }
     fn terminal_cost_gradient(&self, t: f64, x: &[f64], phi_x: &mut [f64]) -> f64 {
         self.leg.terminal_cost_gradient(t, x, phi_x)
@@ -609,13 +623,14 @@ impl Problem for Replay<'_> {
         psi_x[..N].copy_from_slice(&gq);
         psi_x[N..2 * N].copy_from_slice(&gqd);
     }
-    /// The nominal leg's running cost (model-atmosphere Q; only the unreported cost
-    /// quadrature uses it).
-    fn running_cost(&self, t: f64, x: &[f64], u: &[f64], phase: usize) -> f64 {
-        self.leg.running_cost(t, x, u, phase)
+    /// The leg's running cost in the true air (its Q-tracking term on the true Q).
+    fn running_cost(&self, _t: f64, x: &[f64], u: &[f64], _phase: usize) -> f64 {
+        self.leg.running_cost_in(x, u, self.true_density(x))
     }
-    fn inequalities(&self, t: f64, x: &[f64], u: &[f64], phase: usize, c: &mut [f64]) {
-        self.leg.inequalities(t, x, u, phase, c)
+    /// The leg's path inequalities in the true air (leg 1's Q <= Q_D and the heat-flux
+    /// limit on the true Q and density).
+    fn inequalities(&self, _t: f64, x: &[f64], _u: &[f64], _phase: usize, c: &mut [f64]) {
+        self.leg.inequalities_in(x, self.true_density(x), c)
     }
     fn terminal_cost(&self, t: f64, x: &[f64]) -> f64 {
         self.leg.terminal_cost(t, x)
@@ -663,6 +678,58 @@ pub fn fast_path_pairs(p: &LegProblem, sample: &Sample, x: &[f64]) -> [[f64; 2];
         [air.q_psf, a.q_psf],
         [air.mach, a.mach],
     ]
+}
+
+/// Largest relative errors of the replay problem's analytic `(L_x, L_u)` (running cost) and
+/// `c_x` (path inequalities), both in the true air, against central differences
+/// ([`hsv_dynamics::fd`]) at `(x, u)`, for the sample `sample` of leg `p` (tests): `[e_L, e_c]`,
+/// each entry's error relative to its row's largest entry.
+pub fn replay_cost_gradient_error(
+    p: &LegProblem,
+    sample: &Sample,
+    x: &[f64],
+    u: &[f64],
+) -> [f64; 2] {
+    let r = Replay::new(p, sample);
+    let (n, m) = (N, 2);
+    let mut xu = x.to_vec();
+    xu.extend_from_slice(u);
+    let steps = [
+        1.0, 1e-7, 1e-7, 1e-2, 1e-2, 1e-2, 1e-2, 1e-6, 1e-5, 1e-5, 1e-6,
+    ];
+    let (mut lx, mut lu) = (vec![0.0; n], vec![0.0; m]);
+    r.running_cost_gradients(0.0, x, u, 0, &mut lx, &mut lu);
+    let mut an = lx.clone();
+    an.extend_from_slice(&lu);
+    let mut jl = vec![0.0; n + m];
+    hsv_dynamics::fd::jacobian(
+        &mut |z: &[f64], y: &mut [f64]| y[0] = r.running_cost(0.0, &z[..n], &z[n..], 0),
+        &xu,
+        &steps,
+        1,
+        &mut jl,
+    );
+    // relative to the row's largest entry (as the legs' own checks, tests/heat.rs)
+    let row_max = |r: &[f64]| r.iter().fold(1e-12f64, |a, v| a.max(v.abs()));
+    let e_l = hsv_dynamics::fd::max_rel_error(&jl, &an, row_max(&an));
+    let ni = r.n_inequalities();
+    let (mut cx, mut cu) = (vec![0.0; ni * n], vec![0.0; ni * m]);
+    r.inequality_jacobians(0.0, x, u, 0, &mut cx, &mut cu);
+    let mut jc = vec![0.0; ni * n];
+    hsv_dynamics::fd::jacobian(
+        &mut |z: &[f64], y: &mut [f64]| r.inequalities(0.0, z, u, 0, y),
+        x,
+        &steps[..n],
+        ni,
+        &mut jc,
+    );
+    let e_c = (0..ni)
+        .map(|i| {
+            let (a, f) = (&cx[i * n..(i + 1) * n], &jc[i * n..(i + 1) * n]);
+            hsv_dynamics::fd::max_rel_error(f, a, row_max(a))
+        })
+        .fold(0.0, f64::max);
+    [e_l, e_c]
 }
 
 /// Largest relative error of the replay problem's analytic `f_x`, `f_u` and `Psi_x` (the
