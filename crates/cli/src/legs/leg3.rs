@@ -991,11 +991,7 @@ impl Problem for Leg3Problem {
         lx: &mut [f64],
         lu: &mut [f64],
     ) {
-        let (_, g) = self.smoothing(x, u);
-        lu[0] = g[0];
-        lu[1] = g[1];
-        lx[8] = -g[0];
-        lx[7] = -g[1];
+        super::problem::command_smoothing_gradients(self.smoothing(x, u).1, lx, lu);
     }
     fn inequalities(&self, _t: f64, x: &[f64], _u: &[f64], phase: usize, c: &mut [f64]) {
         c[0] = if self.engine_phase(phase) < 2 {

@@ -155,6 +155,16 @@ pub struct HeatSetting {
     pub reference_alpha_rad: Option<f64>,
 }
 
+/// Write the gradients of [`command_smoothing`] into a running cost's `L_u` (the commands,
+/// `g` itself) and `L_x` (the flown alpha `x[7]` and throttle control `x[8]`: `-g`); the other
+/// entries are left as they are.
+pub fn command_smoothing_gradients(g: [f64; 2], lx: &mut [f64], lu: &mut [f64]) {
+    lu[0] = g[0];
+    lu[1] = g[1];
+    lx[8] = -g[0];
+    lx[7] = -g[1];
+}
+
 /// The command smoothing cost of the legs (1-3) and its gradient with
 /// respect to the commands `(u_a,c, alpha_c)`:
 /// `K_s (((alpha_c - alpha)/1 deg)^2 + ((u_a,c - u_a)/0.1)^2)` [lb/s], with
@@ -567,6 +577,7 @@ impl LegProblem {
             ls
         }
     }
+
     /// The running cost's gradients in the air `air` at `x` (see [`LegProblem::running_cost_in`]).
     pub fn running_cost_gradients_in(
         &self,
@@ -576,11 +587,7 @@ impl LegProblem {
         lx: &mut [f64],
         lu: &mut [f64],
     ) {
-        let (_, g) = self.smoothing(x, u);
-        lu[0] = g[0];
-        lu[1] = g[1];
-        lx[8] = -g[0];
-        lx[7] = -g[1];
+        command_smoothing_gradients(self.smoothing(x, u).1, lx, lu);
         if self.leg == 2 {
             let (q, qx) = self.q_and_grad_in(x, air);
             let (q_ref, rx) = self.q_ref_and_grad(x);
@@ -590,6 +597,7 @@ impl LegProblem {
             }
         }
     }
+
     /// The path inequalities (Problem::inequalities) in the air `air = (rho, d rho/dh)` at `x`
     /// (see [`LegProblem::heat_flux_and_grad_in`]).
     pub fn inequalities_in(&self, x: &[f64], air: (f64, f64), c: &mut [f64]) {
@@ -608,6 +616,7 @@ impl LegProblem {
             c[k] = (q / lim - 1.0) / HEAT_PEN_SCALE;
         }
     }
+
     /// The path inequalities' state Jacobian in the air `air` at `x` (they do not depend on the
     /// controls).
     pub fn inequality_jacobians_in(&self, x: &[f64], air: (f64, f64), cx: &mut [f64]) {
@@ -628,6 +637,7 @@ impl LegProblem {
             }
         }
     }
+
     fn smoothing(&self, x: &[f64], u: &[f64]) -> (f64, [f64; 2]) {
         command_smoothing(self.k_s, x, u)
     }
