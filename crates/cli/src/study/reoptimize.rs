@@ -14,6 +14,10 @@
 //! ([`hsv_dynamics::dispersion::density_ratio_partial`]), checked against finite differences
 //! (`crates/cli/tests/study.rs`). The mesh is the nominal's final mesh (no refinement).
 //!
+//! A solve stopped by its step control gives its best iterate, not converged (as the legs'
+//! own solves do), like one that reaches the iteration limit; other solver errors are the
+//! sample's failure.
+//!
 //! With a zero dispersion the warm start is the nominal's converged solution: the solve stops
 //! at iteration 0 when the nominal met the tolerances on this mesh, and returns the nominal's
 //! cost exactly (tested).
@@ -82,7 +86,15 @@ pub fn resolve(
         switches: vec![],
         params: vec![],
     };
-    let sol = hsv_tpbvp::solve(&r, guess, &opts, &mut ()).map_err(|e| e.to_string())?;
+    let sol = match hsv_tpbvp::solve(&r, guess, &opts, &mut ()) {
+        Ok(s) => s,
+        // as the legs' own solves (`legs::solve_setup`): when the step control stops (at the
+        // merit's rounding floor, typically), its best iterate is the result, not converged;
+        // the same as reaching the iteration limit (the record's `solve_converged` is false,
+        // its `solve_iterations` below the limit)
+        Err(hsv_tpbvp::SolveError::StepFailure { best, .. }) => *best,
+        Err(e) => return Err(e.to_string()),
+    };
     let figures = SolveFigures {
         iterations: sol.iterations,
         converged: sol.converged,
