@@ -1,4 +1,5 @@
-//! Open-loop study throughput (issue 8): one dispersed leg-2 sample flown by one forward
+//! Open-loop study throughput (issue 8): the draw of one sample's dispersions (`draw`: its
+//! random fields tabulated), one dispersed leg-2 sample drawn and flown by one forward
 //! integration, on the shipped leg 2 (`data/cases/leg2.toml`, solved once with leg 1 before
 //! the measurement) at its default integration settings (RK4, 2.6 s steps, 400 intervals).
 //! Anchors in the same run: the nominal forward integration on the undispersed leg problem
@@ -35,6 +36,13 @@ fn bench(c: &mut Criterion) {
     g.sample_size(20);
     g.bench_function("nominal_forward", |b| {
         b.iter(|| replay::fly_nominal(&leg, &nominal.controls, nominal.method, &mut sweep).unwrap())
+    });
+    let mut i = 0u64;
+    g.bench_function("draw", |b| {
+        b.iter(|| {
+            i += 1;
+            dispersion::draw(&cfg.study, i % 200)
+        })
     });
     let mut i = 0u64;
     g.bench_function("dispersed_sample", |b| {

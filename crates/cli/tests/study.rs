@@ -565,7 +565,10 @@ fn explore_closed_loop() {
 }
 
 /// The replay problem's Jacobians (dispersed model, density ratio slope, Q hold on the true Q,
-/// true-Q terminal constraints) against central differences, with every dispersion on.
+/// true-Q terminal constraints) and the gradients of its running cost and path inequalities in
+/// the true air (leg 2, and leg 1's Q <= Q_D) against central differences, with every
+/// dispersion on (dropping the density ratio's slope from the true air fails both legs' checks:
+/// 3.5e-4).
 #[test]
 fn replay_jacobians_match_finite_differences() {
     let nom = nominal();
@@ -587,6 +590,22 @@ fn replay_jacobians_match_finite_differences() {
              L_x/L_u error {el:.2e}, c_x error {ec:.2e}"
         );
         assert!(ef < 1e-4 && ep < 1e-4, "{ef:e} {ep:e}");
+        assert!(el < 1e-4 && ec < 1e-4, "{el:e} {ec:e}");
+    }
+    // leg 1: its path inequality Q <= Q_D on the true Q (the density slope term included),
+    // along the shipped leg 1's initial guess
+    let l1 = LegConfig::load(&cases().join("leg1.toml")).unwrap();
+    let setup = hsv_cli::legs::setup(l1, &mut ()).unwrap();
+    let p1 = &setup.problem;
+    let mut s1 = Sweep::new(p1);
+    fly_nominal(p1, &setup.guess.controls, setup.options.method, &mut s1).unwrap();
+    for i in 0..4 {
+        let sample = dispersion::draw(&cfg.study, i);
+        let b = (i as usize + 1) * s1.n_boundaries() / 5;
+        let x = s1.state(b).to_vec();
+        setup.guess.controls.eval(s1.time(b), &mut u);
+        let [el, ec] = hsv_cli::study::replay::replay_cost_gradient_error(p1, &sample, &x, &u);
+        println!("leg 1, sample {i}, boundary {b}: L_x/L_u error {el:.2e}, c_x error {ec:.2e}");
         assert!(el < 1e-4 && ec < 1e-4, "{el:e} {ec:e}");
     }
 }

@@ -680,6 +680,13 @@ pub fn fast_path_pairs(p: &LegProblem, sample: &Sample, x: &[f64]) -> [[f64; 2];
     ]
 }
 
+/// Central-difference steps of the replay checks over `(x, u)`: r \[ft\], longitude and
+/// latitude \[rad\], velocity \[ft/s\], mass \[slug\], alpha \[rad\], throttle control, then
+/// the two commands.
+const FD_STEPS: [f64; N + 2] = [
+    1.0, 1e-7, 1e-7, 1e-2, 1e-2, 1e-2, 1e-2, 1e-6, 1e-5, 1e-5, 1e-6,
+];
+
 /// Largest relative errors of the replay problem's analytic `(L_x, L_u)` (running cost) and
 /// `c_x` (path inequalities), both in the true air, against central differences
 /// ([`hsv_dynamics::fd`]) at `(x, u)`, for the sample `sample` of leg `p` (tests): `[e_L, e_c]`,
@@ -694,9 +701,7 @@ pub fn replay_cost_gradient_error(
     let (n, m) = (N, 2);
     let mut xu = x.to_vec();
     xu.extend_from_slice(u);
-    let steps = [
-        1.0, 1e-7, 1e-7, 1e-2, 1e-2, 1e-2, 1e-2, 1e-6, 1e-5, 1e-5, 1e-6,
-    ];
+    let steps = FD_STEPS;
     let (mut lx, mut lu) = (vec![0.0; n], vec![0.0; m]);
     r.running_cost_gradients(0.0, x, u, 0, &mut lx, &mut lu);
     let mut an = lx.clone();
@@ -743,11 +748,7 @@ pub fn replay_jacobian_error(p: &LegProblem, sample: &Sample, x: &[f64], u: &[f6
     r.dynamics_jacobians(0.0, x, u, 0, &mut fx, &mut fu);
     let mut xu = x.to_vec();
     xu.extend_from_slice(u);
-    let mut steps = vec![0.0; n + m];
-    let sc = [
-        1.0, 1e-7, 1e-7, 1e-2, 1e-2, 1e-2, 1e-2, 1e-6, 1e-5, 1e-5, 1e-6,
-    ];
-    steps.copy_from_slice(&sc);
+    let steps = FD_STEPS;
     let mut jac = vec![0.0; n * (n + m)];
     hsv_dynamics::fd::jacobian(
         &mut |z: &[f64], y: &mut [f64]| r.dynamics(0.0, &z[..n], &z[n..], 0, y),
