@@ -322,6 +322,19 @@ pub struct CostSection {
     /// Allowed excess of Q over Q_D on leg 1 at convergence \[psf\].
     #[serde(default = "default_qtol")]
     pub q_excess_tol_psf: f64,
+    /// Enforce the path inequalities (leg 1's Q <= Q_D, the alpha floor,
+    /// the heat-flux limit) by the method of multipliers instead of raising
+    /// the penalty gains: the solver's augmented Lagrangian
+    /// (`hsv_tpbvp::penalty`), multipliers updated at the control nodes each
+    /// time the iteration meets `multiplier_looseness` times its tolerances;
+    /// the gains rise only when an update does not halve the violation.
+    /// Default false (the seed's growing penalty of Eq V.9).
+    #[serde(default)]
+    pub penalty_multipliers: bool,
+    /// Factor on the solver tolerances at which the multipliers are updated
+    /// [-], [1, 1e6]; used with `penalty_multipliers`.
+    #[serde(default = "default_looseness")]
+    pub multiplier_looseness: f64,
     /// Control-smoothing weight K_s of K_s ((alpha_c - alpha)/1 deg)^2 +
     /// K_s ((u_c - u_a)/0.1)^2 [lb/s] (regularises the lagged controls).
     #[serde(default = "default_ks")]
@@ -343,6 +356,9 @@ fn default_pmax() -> f64 {
 fn default_qtol() -> f64 {
     2.0
 }
+fn default_looseness() -> f64 {
+    1.0
+}
 fn default_ks() -> f64 {
     0.01
 }
@@ -355,6 +371,8 @@ impl Default for CostSection {
             penalty_factor: default_pf(),
             penalty_max_lb_per_psf2_s: default_pmax(),
             q_excess_tol_psf: default_qtol(),
+            penalty_multipliers: false,
+            multiplier_looseness: default_looseness(),
             smoothing_lb_s: default_ks(),
         }
     }
@@ -906,6 +924,12 @@ impl LegConfig {
         )?;
         ck.positive("cost.q_excess_tol_psf", c.q_excess_tol_psf, 100.0)?;
         ck.range("cost.smoothing_lb_s", c.smoothing_lb_s, 0.0, 1e4)?;
+        ck.range(
+            "cost.multiplier_looseness",
+            c.multiplier_looseness,
+            1.0,
+            1e6,
+        )?;
         ck.range("controls.lag_s", self.controls.lag_s, 0.05, 60.0)?;
         ck.range(
             "controls.q_hold_kp_deg_per_psf",

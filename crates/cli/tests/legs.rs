@@ -40,7 +40,7 @@ track_time_constant_s = 5.0
 #[test]
 fn bad_inputs_fail_with_one_clear_line() {
     let dir = tempfile::tempdir().unwrap();
-    let cases: [(&str, String, &[&str]); 6] = [
+    let cases: [(&str, String, &[&str]); 7] = [
         (
             "malformed",
             "leg = 1\n[target\nv_target_ft_s = 2000.0\n".into(),
@@ -69,6 +69,11 @@ fn bad_inputs_fail_with_one_clear_line() {
                 "{GOOD}\n[initial_state]\nradius_ft = 20909723.0\nlongitude_deg = 280.0\nlatitude_deg = 28.5\nv_north_ft_s = 445.0\nv_east_ft_s = 0.0\nv_down_ft_s = 0.0\nmass_lb = 1.0e7\n"
             ),
             &["initial_state.mass_lb"],
+        ),
+        (
+            "looseness",
+            format!("{GOOD}\n[cost]\npenalty_multipliers = true\nmultiplier_looseness = 0.5\n"),
+            &["cost.multiplier_looseness", "0.5", "[1, 1000000]"],
         ),
         (
             "unreachable",
@@ -261,6 +266,25 @@ fn leg1_converges_to_the_targets() {
         sum.iterations, sum.propellant_lb, sum.terminal, sum.q_max_psf
     );
     check_leg1(&sum);
+}
+
+/// Leg 1 with its path inequality Q <= Q_D (Eq V.106) enforced by the
+/// solver's method of multipliers (`cost.penalty_multipliers = true`) instead
+/// of the growing penalty: converges to the same targets with the true
+/// Q <= Q_D + q_excess_tol_psf. Measured: 1251 iterations, 12,982.6 lb of
+/// propellant, Q max 1000.008 psf (the growing penalty: 1241, 13,076.1 lb,
+/// 999.990 psf).
+#[test]
+fn leg1_by_the_method_of_multipliers() {
+    let mut cfg = LegConfig::load(&cases().join("leg1.toml")).unwrap();
+    cfg.cost.penalty_multipliers = true;
+    let sum = legs::solve_config(cfg, &mut ()).unwrap();
+    eprintln!(
+        "leg 1 (multipliers): {} iterations, {:.1} lb, Q-Q_D {:?}, q max {:.3}",
+        sum.iterations, sum.propellant_lb, sum.terminal, sum.q_max_psf
+    );
+    check_leg1(&sum);
+    assert!(sum.q_max_psf <= 1002.0, "q max {}", sum.q_max_psf);
 }
 
 /// Leg 2 from the shipped config (leg 1 solved on the way, both with their

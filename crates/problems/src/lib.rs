@@ -10,6 +10,8 @@
 //! | `brachistochrone` | t_f = 1.8016031 s | cutoff x = 10 m |
 //! | `zermelo` | t_f = 5.26493205 | time scaling, t_f a parameter of x0 |
 //! | `orbit-raising` | r_f = 1.5252777 | fixed t_f = 3.32 (cutoff on t) |
+//! | `bryson-denham` | J = 4 (state inequality x <= 1/9, multipliers) | fixed t_f = 1 |
+//! | `bryson-denham-penalty` | as above (growing penalty only) | fixed t_f = 1 |
 //! | `double-integrator-switch` | t_s = 0.3819660, 2.6180340 | fixed t_f = 3 |
 //! | `min-time-climb` | t_f ~= 324.0 s | time scaling, t_f a parameter of x0 |
 //! | `shuttle-reentry` | latitude 34.1412 deg, t_f 2008.59 s | cutoff v = 2,500 ft/s |
@@ -24,6 +26,7 @@
 use hsv_tpbvp::{Guess, Problem, Solution, SolverOptions};
 
 pub mod brachistochrone;
+pub mod bryson_denham;
 pub mod double_integrator;
 pub mod min_time_climb;
 pub mod orbit_raising;
@@ -32,6 +35,7 @@ pub mod shuttle_shooting;
 pub mod zermelo;
 
 pub use brachistochrone::Brachistochrone;
+pub use bryson_denham::BrysonDenham;
 pub use double_integrator::DoubleIntegratorSwitch;
 pub use min_time_climb::MinTimeClimb;
 pub use orbit_raising::OrbitRaising;
@@ -63,6 +67,8 @@ pub const NAMES: &[&str] = &[
     "zermelo",
     "orbit-raising",
     "double-integrator-switch",
+    "bryson-denham",
+    "bryson-denham-penalty",
     "min-time-climb",
     "shuttle-reentry",
     "shuttle-reentry-heating",
@@ -76,6 +82,11 @@ pub fn by_name(name: &str) -> Option<Box<dyn Benchmark>> {
         "zermelo" => Some(Box::new(Zermelo::default())),
         "orbit-raising" => Some(Box::new(OrbitRaising::default())),
         "double-integrator-switch" => Some(Box::new(DoubleIntegratorSwitch)),
+        "bryson-denham" => Some(Box::new(BrysonDenham::default())),
+        "bryson-denham-penalty" => Some(Box::new(BrysonDenham {
+            multipliers: false,
+            ..BrysonDenham::default()
+        })),
         // the embedded data set is tested; a load failure is a build defect
         "min-time-climb" => Some(Box::new(
             MinTimeClimb::dymos().expect("embedded min-time-climb data"),

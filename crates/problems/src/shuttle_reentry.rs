@@ -813,6 +813,7 @@ mod tests {
     #[test]
     #[ignore = "about 75 s and stops at the iteration limit; run with --ignored"]
     fn shuttle_heating_limited_penalty_near_betts() {
+        let multipliers = std::env::var_os("SHUTTLE_MULTIPLIERS").is_some();
         // warm start from the unconstrained optimum
         let p0 = ShuttleReentry::betts().unwrap();
         let s0 = hsv_tpbvp::solve(&p0, p0.default_guess(), &p0.default_options(), &mut ()).unwrap();
@@ -825,6 +826,8 @@ mod tests {
             factor: 10.0,
             max_gain: 1e6,
             tol: 1e-3,
+            multipliers,
+            ..Default::default()
         };
         let guess = Guess {
             controls: s0.controls.clone(),

@@ -3,7 +3,9 @@
 
 #![allow(clippy::needless_range_loop)]
 
-use hsv_problems::{Benchmark, Brachistochrone, DoubleIntegratorSwitch, OrbitRaising, Zermelo};
+use hsv_problems::{
+    Benchmark, Brachistochrone, BrysonDenham, DoubleIntegratorSwitch, OrbitRaising, Zermelo,
+};
 use hsv_tpbvp::{Solution, solve};
 
 fn run(b: &dyn Benchmark) -> Solution {
@@ -73,6 +75,35 @@ fn double_integrator_switch_times() {
         sol.switches[1]
     );
     assert!((sol.cost - (3.0 - s5)).abs() < 1e-6, "fuel = {}", sol.cost);
+}
+
+/// The Bryson-Denham state inequality x <= 1/9 by the method of multipliers:
+/// J = 4/(9 l) = 4 within 1e-3 (measured: 1882 iterations, J = 3.998858,
+/// x_max = l (1 + 6.2e-4), 9 multiplier updates with the gain raised from
+/// 1 to 1e4 along them). The growing penalty alone (`bryson-denham-penalty`)
+/// is still short of the optimality tolerance after 20,000 iterations
+/// (J = 3.996564, x_max = l (1 + 1.7e-3)); it is run and printed, not
+/// asserted.
+#[test]
+fn bryson_denham_state_inequality() {
+    let b = BrysonDenham::default();
+    let sol = run(&b);
+    let x_max = b.objective(&sol)[1].1;
+    assert!(x_max - 1.0 <= 1e-3, "x_max / l = {x_max}");
+    let e = rel(sol.cost, b.optimal_cost());
+    assert!(e < 1e-3, "J = {} rel error {e:e}", sol.cost);
+    let p = BrysonDenham {
+        multipliers: false,
+        ..b
+    };
+    let s = solve(&p, p.default_guess(), &p.default_options(), &mut ()).expect("solve");
+    eprintln!(
+        "{}: converged {} iterations {} objective {:?}",
+        p.name(),
+        s.converged,
+        s.iterations,
+        p.objective(&s)
+    );
 }
 
 /// Bryson's minimum time to climb (dymos data, with dymos' path bounds

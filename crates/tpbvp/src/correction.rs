@@ -23,6 +23,7 @@
 use nalgebra::DMatrix;
 
 use crate::control::ControlHistory;
+use crate::penalty::Penalties;
 use crate::problem::{Problem, Scales};
 use crate::sweep::Sweep;
 
@@ -86,7 +87,7 @@ impl Weights {
         sweep: &Sweep,
         ctrl: &ControlHistory,
         nu: &[f64],
-        gains: &[f64],
+        gains: Penalties<'_>,
         weighting: Weighting,
     ) {
         let m = ctrl.m();
@@ -137,8 +138,9 @@ impl Weights {
                         p.inequalities(t, x, u, ph, &mut cval);
                         p.inequality_jacobians(t, x, u, ph, &mut cx, &mut cu);
                         for j in 0..ni {
-                            if cval[j] > 0.0 {
-                                let kj = 2.0 * gains.get(j).copied().unwrap_or(0.0);
+                            let sj = gains.shift_at_node(j, k, ni);
+                            if cval[j] + sj > 0.0 {
+                                let kj = 2.0 * gains.gains().get(j).copied().unwrap_or(0.0);
                                 for a in 0..m {
                                     for bb in 0..m {
                                         huu[a * m + bb] += kj * cu[j * m + a] * cu[j * m + bb];

@@ -40,6 +40,7 @@ pub mod control;
 pub mod correction;
 pub mod error;
 pub mod integrate;
+pub mod penalty;
 pub mod problem;
 pub mod quasi_newton;
 pub mod solver;
@@ -49,6 +50,7 @@ pub use control::ControlHistory;
 pub use correction::{Correction, Influence, Weighting, Weights};
 pub use error::{InputError, IntegrationError, SolveError};
 pub use integrate::Method;
+pub use penalty::Penalties;
 pub use problem::{Problem, Scales};
 pub use solver::{
     Guess, IterationRecord, Observer, PenaltySchedule, Solution, SolverOptions, solve, sweep_once,

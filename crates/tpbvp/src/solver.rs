@@ -19,7 +19,11 @@
 //!   "determine current sensitivity and modify the weightings");
 //! * inequality penalty gains (Eq V.9) are multiplied by `penalty.factor`
 //!   each time the iteration converges with a penalty still violated by more
-//!   than `penalty.tol` (the periodic adjustment the seed calls for);
+//!   than `penalty.tol` (the periodic adjustment the seed calls for); or,
+//!   with `penalty.multipliers`, the method of multipliers: the penalty
+//!   becomes the augmented Lagrangian of [`crate::penalty`], whose node
+//!   multipliers are updated at (loose) convergence and whose gains rise
+//!   only when an update does not halve the violation;
 //! * after convergence on a mesh the control spacing is halved
 //!   (`refinements` times) and the iteration continues;
 //! * optionally (`quasi_newton > 0`) the cost part of the correction is
@@ -35,6 +39,7 @@ use crate::control::ControlHistory;
 use crate::correction::{Influence, Weighting, Weights, correction_with_gain, influence};
 use crate::error::{InputError, IntegrationError, SolveError};
 use crate::integrate::Method;
+use crate::penalty::Penalties;
 use crate::problem::{Problem, Scales};
 use crate::quasi_newton::Lbfgs;
 use crate::sweep::Sweep;
@@ -50,6 +55,21 @@ pub struct PenaltySchedule {
     pub max_gain: f64,
     /// Allowed violation max c_j.
     pub tol: f64,
+    /// Method of multipliers (augmented Lagrangian) instead of the growing
+    /// exterior penalty: each time the iteration meets `multiplier_looseness`
+    /// times its tolerances with an inequality violated (or a multiplier
+    /// positive where its inequality is slack) by more than `tol`, the
+    /// multiplier shifts are updated at the control nodes,
+    /// `s_j <- max(0, s_j + c_j)` ([`crate::penalty`]); the gains are raised
+    /// by `factor` only when that update did not reduce the residual
+    /// `max_j max(c_j, min(-c_j, s_j))` by half. Off: the seed's schedule
+    /// (gains raised at convergence), bit for bit.
+    pub multipliers: bool,
+    /// Factor on both tolerances at which the multipliers are updated (>= 1).
+    pub multiplier_looseness: f64,
+    /// Largest number of multiplier updates per solve (then the gain schedule
+    /// takes over).
+    pub max_multiplier_updates: usize,
 }
 
 impl Default for PenaltySchedule {
@@ -59,6 +79,9 @@ impl Default for PenaltySchedule {
             factor: 10.0,
             max_gain: 1e8,
             tol: 1e-6,
+            multipliers: false,
+            multiplier_looseness: 1.0,
+            max_multiplier_updates: 100,
         }
     }
 }
@@ -237,6 +260,10 @@ pub struct Solution {
     pub history: Vec<IterationRecord>,
 }
 
+/// A multiplier update that leaves more than this fraction of the previous
+/// residual raises the gains.
+const RAISE_RATIO: f64 = 0.5;
+
 /// Step-control restarts (quasi-Newton memory dropped, gains reset) allowed
 /// per solve before a collapse is reported as [`SolveError::StepFailure`].
 const MAX_RESTARTS: usize = 5;
@@ -267,22 +294,33 @@ pub fn sweep_once<P: Problem + ?Sized>(
     gains: &[f64],
     method: Method,
 ) -> Result<Sweep, IntegrationError> {
+    sweep_with(p, guess, Penalties::from(gains), method, 1_000_000)
+}
+
+/// A fresh forward and backward sweep of `guess` with penalties `pen`.
+fn sweep_with<P: Problem + ?Sized>(
+    p: &P,
+    guess: &mut Guess,
+    pen: Penalties<'_>,
+    method: Method,
+    max_steps: usize,
+) -> Result<Sweep, IntegrationError> {
     let mut s = Sweep::new(p);
     s.forward(
         p,
         &mut guess.controls,
         &guess.switches,
         &guess.params,
-        gains,
+        pen,
         method,
-        1_000_000,
+        max_steps,
     )?;
     s.backward(
         p,
         &guess.controls,
         &guess.switches,
         &guess.params,
-        gains,
+        pen,
         method,
     )?;
     Ok(s)
@@ -404,6 +442,63 @@ fn max_inequality<P: Problem + ?Sized>(p: &P, sweep: &Sweep, guess: &Guess) -> f
     worst
 }
 
+/// The inequalities at the control nodes into `node_c` (node-major) and the
+/// multiplier residual `max_j,k max(c_jk, min(-c_jk, s_jk))`: a violation,
+/// or a positive multiplier on a slack inequality.
+fn multiplier_residual<P: Problem + ?Sized>(
+    p: &P,
+    sweep: &Sweep,
+    guess: &Guess,
+    shifts: &[f64],
+    node_c: &mut Vec<f64>,
+) -> f64 {
+    let ni = p.n_inequalities();
+    let nn = guess.controls.n_nodes();
+    node_c.clear();
+    node_c.resize(nn * ni, 0.0);
+    let mut worst = 0.0f64;
+    for k in 0..nn {
+        let b = sweep.node_boundary.get(k).copied().unwrap_or(0);
+        let t = guess.controls.node_time(k).min(sweep.tau);
+        let c = &mut node_c[k * ni..(k + 1) * ni];
+        p.inequalities(
+            t,
+            sweep.state(b),
+            guess.controls.node(k),
+            sweep.phase_at(b),
+            c,
+        );
+        for j in 0..ni {
+            let s = if shifts.is_empty() {
+                0.0
+            } else {
+                shifts[k.min(shifts.len() / ni - 1) * ni + j]
+            };
+            worst = worst.max(c[j].max((-c[j]).min(s)));
+        }
+    }
+    worst
+}
+
+/// Halve the node spacing of the multiplier shifts with the controls
+/// (linear interpolation, as [`ControlHistory::refine`]).
+fn refine_shifts(shifts: &mut Vec<f64>, ni: usize) {
+    if shifts.is_empty() || ni == 0 {
+        return;
+    }
+    let n = shifts.len() / ni;
+    let mut v = Vec::with_capacity((2 * n - 1) * ni);
+    for k in 0..n {
+        v.extend_from_slice(&shifts[k * ni..(k + 1) * ni]);
+        if k + 1 < n {
+            for j in 0..ni {
+                v.push(0.5 * (shifts[k * ni + j] + shifts[(k + 1) * ni + j]));
+            }
+        }
+    }
+    *shifts = v;
+}
+
 /// Solve `p` from `guess` (the steepest-descent iteration of Eqs V.38-V.56).
 ///
 /// ```
@@ -446,6 +541,11 @@ pub fn solve<P: Problem + ?Sized>(
     let npi = ns + p.n_params();
     let ni = p.n_inequalities();
     let mut gains = vec![opts.penalty.initial_gain; ni];
+    // multiplier shifts s = mu / (2 K), node-major (empty: none yet)
+    let mut shifts: Vec<f64> = Vec::new();
+    let mut node_c: Vec<f64> = Vec::new();
+    let mut multiplier_updates = 0usize;
+    let mut last_residual = f64::INFINITY;
     let method = opts.method;
     let mut cur = guess;
     let periods: Vec<(usize, f64)> = (0..m)
@@ -462,13 +562,20 @@ pub fn solve<P: Problem + ?Sized>(
             &mut cur.controls,
             &cur.switches,
             &cur.params,
-            &gains,
+            Penalties::with_shifts(&gains, &shifts),
             method,
             opts.max_steps,
         )
         .map_err(SolveError::InitialGuess)?;
     sweep
-        .backward(p, &cur.controls, &cur.switches, &cur.params, &gains, method)
+        .backward(
+            p,
+            &cur.controls,
+            &cur.switches,
+            &cur.params,
+            Penalties::with_shifts(&gains, &shifts),
+            method,
+        )
         .map_err(SolveError::InitialGuess)?;
     let mut weights = Weights::identity(&scales, cur.controls.n_nodes());
     let mut nu = vec![0.0; q];
@@ -494,7 +601,7 @@ pub fn solve<P: Problem + ?Sized>(
                 &sweep,
                 &cur.controls,
                 &nu,
-                &gains,
+                Penalties::with_shifts(&gains, &shifts),
                 opts.weighting,
             );
             let inf0 = influence(&sweep, &weights, m, q);
@@ -505,7 +612,7 @@ pub fn solve<P: Problem + ?Sized>(
                     &sweep,
                     &cur.controls,
                     &inf0.nu,
-                    &gains,
+                    Penalties::with_shifts(&gains, &shifts),
                     opts.weighting,
                 );
                 influence(&sweep, &weights, m, q)
@@ -567,9 +674,64 @@ pub fn solve<P: Problem + ?Sized>(
 
         let final_level = level >= opts.refinements;
         let f = if final_level { 1.0 } else { opts.coarse_factor };
-        if viol <= opts.tol_constraints * f && opt <= opts.tol_optimality * f {
-            // penalty schedule (Eq V.9 gains adjusted periodically)
-            if ni > 0
+        let loose = opts.penalty.multiplier_looseness.max(1.0);
+        // method of multipliers: at (loose) convergence with an inequality
+        // violated, or a multiplier on a slack one, by more than the tolerance
+        let residual = if ni > 0
+            && opts.penalty.multipliers
+            && multiplier_updates < opts.penalty.max_multiplier_updates
+            && viol <= opts.tol_constraints * f * loose
+            && opt <= opts.tol_optimality * f * loose
+        {
+            multiplier_residual(p, &sweep, &cur, &shifts, &mut node_c)
+                .max(max_inequality(p, &sweep, &cur))
+        } else {
+            0.0
+        };
+        let update = residual > opts.penalty.tol;
+        if update || (viol <= opts.tol_constraints * f && opt <= opts.tol_optimality * f) {
+            if update {
+                // mu <- max(0, mu + 2 K c) at the nodes, i.e. s <- max(0, s + c)
+                let nn = cur.controls.n_nodes();
+                let old = std::mem::take(&mut shifts);
+                shifts = (0..nn * ni)
+                    .map(|i| {
+                        let s_old = if old.is_empty() {
+                            0.0
+                        } else {
+                            old[(i / ni).min(old.len() / ni - 1) * ni + i % ni]
+                        };
+                        (s_old + node_c[i]).max(0.0)
+                    })
+                    .collect();
+                if residual > RAISE_RATIO * last_residual
+                    && gains.iter().any(|g| *g < opts.penalty.max_gain)
+                {
+                    for (j, g) in gains.iter_mut().enumerate() {
+                        let g_new = (*g * opts.penalty.factor).min(opts.penalty.max_gain);
+                        // keep the multipliers mu = 2 K s
+                        for k in 0..nn {
+                            shifts[k * ni + j] *= *g / g_new;
+                        }
+                        *g = g_new;
+                    }
+                }
+                if std::env::var_os("HSV_TPBVP_DEBUG").is_some() {
+                    eprintln!(
+                        "multiplier update {multiplier_updates} at iteration {iteration}: residual {residual:.3e} (last {last_residual:.3e}) gains {:?} max shift {:.3e}",
+                        &gains[..gains.len().min(4)],
+                        shifts.iter().fold(0.0f64, |a, v| a.max(*v))
+                    );
+                }
+                last_residual = residual;
+                multiplier_updates += 1;
+                alpha = opts.initial_alpha;
+                trust = opts.initial_trust;
+                c_psi = 1.0;
+            } else if ni > 0
+                // penalty schedule (Eq V.9 gains adjusted periodically)
+                && !(opts.penalty.multipliers
+                    && multiplier_updates < opts.penalty.max_multiplier_updates)
                 && max_inequality(p, &sweep, &cur) > opts.penalty.tol
                 && gains.iter().any(|g| *g < opts.penalty.max_gain)
             {
@@ -582,6 +744,7 @@ pub fn solve<P: Problem + ?Sized>(
                 c_psi = 1.0;
             } else if !final_level {
                 cur.controls.refine();
+                refine_shifts(&mut shifts, ni);
                 level += 1;
             } else {
                 let mut sol = build_solution(&sweep, &cur, &scales, &inf, m, history, true, start);
@@ -590,20 +753,8 @@ pub fn solve<P: Problem + ?Sized>(
                 return Ok(sol);
             }
             extra_fevals += sweep.total_fevals();
-            sweep = Sweep::new(p);
-            sweep
-                .forward(
-                    p,
-                    &mut cur.controls,
-                    &cur.switches,
-                    &cur.params,
-                    &gains,
-                    method,
-                    opts.max_steps,
-                )
-                .map_err(SolveError::InitialGuess)?;
-            sweep
-                .backward(p, &cur.controls, &cur.switches, &cur.params, &gains, method)
+            let pen = Penalties::with_shifts(&gains, &shifts);
+            sweep = sweep_with(p, &mut cur, pen, method, opts.max_steps)
                 .map_err(SolveError::InitialGuess)?;
             prev_pg = None;
             qn.reset();
@@ -682,7 +833,7 @@ pub fn solve<P: Problem + ?Sized>(
                     &mut trial.controls,
                     &trial.switches,
                     &trial.params,
-                    &gains,
+                    Penalties::with_shifts(&gains, &shifts),
                     method,
                     opts.max_steps,
                 )
@@ -715,7 +866,7 @@ pub fn solve<P: Problem + ?Sized>(
                         &trial.controls,
                         &trial.switches,
                         &trial.params,
-                        &gains,
+                        Penalties::with_shifts(&gains, &shifts),
                         method,
                     ) {
                         Ok(()) => {

@@ -31,6 +31,7 @@ use crate::error::IntegrationError;
 use crate::integrate::{
     Dp45Work, Method, Rk4Work, dp45_dense, dp45_step, hermite, illinois, rk4_step,
 };
+use crate::penalty::Penalties;
 use crate::problem::Problem;
 
 /// One forward integration step.
@@ -84,10 +85,14 @@ impl JacBuf {
 }
 
 /// Running cost including the inequality penalties of Eq V.9,
-/// `L + sum_j K_j max(0, c_j)^2`.
+/// `L + sum_j K_j [max(0, c_j + s_j)^2 - s_j^2]` ([`Penalties::term`]; no
+/// shift: `K_j max(0, c_j)^2`), at time t in control segment `seg`.
+#[allow(clippy::too_many_arguments)]
 fn running<P: Problem + ?Sized>(
     p: &P,
-    gains: &[f64],
+    pen: Penalties<'_>,
+    ctrl: &ControlHistory,
+    seg: usize,
     u: &[f64],
     c: &mut [f64],
     t: f64,
@@ -96,12 +101,12 @@ fn running<P: Problem + ?Sized>(
 ) -> f64 {
     let mut l = p.running_cost(t, x, u, phase);
     if !c.is_empty() {
+        let ni = c.len();
         c.fill(0.0);
         p.inequalities(t, x, u, phase, c);
-        for (cj, k) in c.iter().zip(gains) {
-            if *cj > 0.0 {
-                l += k * cj * cj;
-            }
+        for (j, cj) in c.iter().enumerate() {
+            let s = pen.shift_in_segment(j, ni, ctrl, seg, t);
+            l += pen.term(j, *cj, s).0;
         }
     }
     l
@@ -111,7 +116,7 @@ fn running<P: Problem + ?Sized>(
 fn rhs<P: Problem + ?Sized>(
     p: &P,
     ctrl: &ControlHistory,
-    gains: &[f64],
+    gains: Penalties<'_>,
     sc: &mut EvalScratch,
     seg: usize,
     phase: usize,
@@ -122,7 +127,7 @@ fn rhs<P: Problem + ?Sized>(
     let n = y.len() - 1;
     ctrl.eval_in_segment(seg, t, &mut sc.u);
     p.dynamics(t, &y[..n], &sc.u, phase, &mut out[..n]);
-    out[n] = running(p, gains, &sc.u, &mut sc.c, t, &y[..n], phase);
+    out[n] = running(p, gains, ctrl, seg, &sc.u, &mut sc.c, t, &y[..n], phase);
     sc.fevals += 1;
 }
 
@@ -130,7 +135,7 @@ fn rhs<P: Problem + ?Sized>(
 fn jacobians<P: Problem + ?Sized>(
     p: &P,
     ctrl: &ControlHistory,
-    gains: &[f64],
+    gains: Penalties<'_>,
     sc: &mut EvalScratch,
     seg: usize,
     phase: usize,
@@ -155,8 +160,9 @@ fn jacobians<P: Problem + ?Sized>(
         p.inequalities(t, x, &sc.u, phase, &mut sc.c);
         p.inequality_jacobians(t, x, &sc.u, phase, &mut sc.cx, &mut sc.cu);
         for j in 0..ni {
-            if sc.c[j] > 0.0 {
-                let w = 2.0 * gains.get(j).copied().unwrap_or(0.0) * sc.c[j];
+            let s = gains.shift_in_segment(j, ni, ctrl, seg, t);
+            let w = gains.term(j, sc.c[j], s).1;
+            if w != 0.0 {
                 for i in 0..n {
                     jb.lx[i] += w * sc.cx[j * n + i];
                 }
@@ -242,7 +248,7 @@ fn stage_transpose(n: usize, q: usize, jb: &JacBuf, kbar: &[f64], wl: f64, s: &m
 fn discrete_rk4_step<P: Problem + ?Sized>(
     p: &P,
     ctrl: &ControlHistory,
-    gains: &[f64],
+    gains: Penalties<'_>,
     sc: &mut EvalScratch,
     st: StepRec,
     ya: &[f64],
@@ -568,16 +574,17 @@ impl Sweep {
     /// cutoff segment are dropped from `ctrl` (nodes are appended, holding the
     /// last value, when the trajectory runs past the last node).
     #[allow(clippy::too_many_arguments)]
-    pub fn forward<P: Problem + ?Sized>(
+    pub fn forward<'g, P: Problem + ?Sized>(
         &mut self,
         p: &P,
         ctrl: &mut ControlHistory,
         switches: &[f64],
         params: &[f64],
-        gains: &[f64],
+        gains: impl Into<Penalties<'g>>,
         method: Method,
         max_steps: usize,
     ) -> Result<(), IntegrationError> {
+        let gains: Penalties<'g> = gains.into();
         let n = self.n;
         let n1 = self.n1;
         self.steps.clear();
@@ -903,15 +910,16 @@ impl Sweep {
     /// Backward sweep and gradient assembly; requires a successful
     /// [`Sweep::forward`] with the same arguments.
     #[allow(clippy::too_many_arguments)]
-    pub fn backward<P: Problem + ?Sized>(
+    pub fn backward<'g, P: Problem + ?Sized>(
         &mut self,
         p: &P,
         ctrl: &ControlHistory,
         switches: &[f64],
         params: &[f64],
-        gains: &[f64],
+        gains: impl Into<Penalties<'g>>,
         method: Method,
     ) -> Result<(), IntegrationError> {
+        let gains: Penalties<'g> = gains.into();
         let (n, m, q, n1, nz) = (self.n, self.m, self.q, self.n1, self.nz);
         let s_count = self.steps.len();
         let nn = ctrl.n_nodes();
@@ -1256,7 +1264,17 @@ impl Sweep {
             for i in before..after {
                 for (slot, ph) in [(0usize, i), (1usize, i + 1)] {
                     p.dynamics(t, x, &u, ph, &mut self.fp);
-                    let l = running(p, gains, &u, &mut self.sc.c, t, x, ph);
+                    let l = running(
+                        p,
+                        gains,
+                        ctrl,
+                        ctrl.segment_of(t),
+                        &u,
+                        &mut self.sc.c,
+                        t,
+                        x,
+                        ph,
+                    );
                     self.sc.fevals += 1;
                     hp[slot] = l + (0..n).map(|r| zt[r] * self.fp[r]).sum::<f64>();
                     for c in 0..q {

@@ -3,7 +3,9 @@
 //! [0, 1] for x' = u with u <= 0.5. Unconstrained optimum u = 1; with the
 //! bound u = 0.5 and J = -0.375. With gain K the penalised optimum is
 //! u = (1 + K)/(1 + 2K), so reaching the violation tolerance needs the
-//! schedule to raise K by several decades.
+//! schedule to raise K by several decades. The method of multipliers
+//! (`PenaltySchedule::multipliers`) on the same bound follows; on a state
+//! inequality (Bryson-Denham) it is in `crates/problems/tests/optima.rs`.
 
 use hsv_tpbvp::{ControlHistory, Guess, IterationRecord, Problem, SolverOptions, solve};
 
@@ -120,14 +122,7 @@ fn penalty_schedule_reaches_the_bound() {
     let jumps = costs.windows(2).filter(|w| w[1] > w[0] + 1e-9).count();
     eprintln!("{jumps} cost increases (gain raises)");
     assert!(jumps >= 4, "{jumps} gain raises");
-    let u_max = sol
-        .control_values
-        .iter()
-        .fold(f64::NEG_INFINITY, |a, v| a.max(*v));
-    let u_min = sol
-        .control_values
-        .iter()
-        .fold(f64::INFINITY, |a, v| a.min(*v));
+    let (u_min, u_max) = control_range(&sol);
     eprintln!(
         "u in [{u_min}, {u_max}], J = {}, iterations {}",
         sol.cost, sol.iterations
@@ -144,4 +139,54 @@ fn penalty_schedule_reaches_the_bound() {
     );
     assert!((u_min - 0.5).abs() < 1e-5, "u_min = {u_min}");
     assert!((sol.cost + 0.375).abs() < 1e-5, "J = {}", sol.cost);
+}
+
+/// Smallest and largest control node value.
+fn control_range(sol: &hsv_tpbvp::Solution) -> (f64, f64) {
+    sol.control_values
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(*v), b.max(*v))
+        })
+}
+
+fn bounded_guess() -> Guess {
+    Guess {
+        controls: ControlHistory::uniform(1, 1.0, 20, |_, u| u[0] = 0.0),
+        switches: vec![],
+        params: vec![],
+    }
+}
+
+/// The method of multipliers (`PenaltySchedule::multipliers`) on the same
+/// control bound: at gain 1 the shifts converge geometrically (the residual
+/// falls 3x per update) to the bound's multiplier (mu = 0.5 = 2 K s,
+/// s = 0.25); measured, 10 updates at gain 1 and one raise to 10 at the end
+/// (an update the iterate had no step to follow), 15 iterations, J within
+/// 2e-12 of -0.375 (the growing penalty: 6 raises to K = 1e6, J 6e-8 off).
+#[test]
+fn multipliers_reach_the_bound_at_a_fixed_gain() {
+    let opts = SolverOptions {
+        tol_optimality: 1e-10,
+        penalty: hsv_tpbvp::PenaltySchedule {
+            multipliers: true,
+            ..Default::default()
+        },
+        ..SolverOptions::default()
+    };
+    let sol = match solve(&Bounded, bounded_guess(), &opts, &mut ()) {
+        Ok(s) => s,
+        Err(e) => panic!("{e}"),
+    };
+    let (u_min, u_max) = control_range(&sol);
+    eprintln!(
+        "multipliers: u in [{u_min}, {u_max}], J = {}, iterations {}",
+        sol.cost, sol.iterations
+    );
+    assert!(sol.converged, "optimality {:e}", sol.optimality);
+    assert!(u_max - 0.5 <= 1.0e-6, "u_max = {u_max}");
+    assert!((u_min - 0.5).abs() < 1e-6, "u_min = {u_min}");
+    // J reported with the augmented term K [max(0, c + s)^2 - s^2]: at the
+    // solution c = 0 on the whole interval, so the term is 0 and J is the cost
+    assert!((sol.cost + 0.375).abs() < 1e-6, "J = {}", sol.cost);
 }

@@ -59,7 +59,8 @@ use crate::legs::{LegError, LegSummary};
 #[derive(Args, Debug, Clone)]
 pub struct SolveArgs {
     /// Benchmark problem: brachistochrone, zermelo, orbit-raising,
-    /// double-integrator-switch, min-time-climb.
+    /// double-integrator-switch, bryson-denham, min-time-climb, shuttle-reentry, ...
+    /// (`hsv_problems::NAMES`).
     #[arg(
         long,
         value_name = "NAME",

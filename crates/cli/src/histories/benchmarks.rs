@@ -7,6 +7,7 @@
 //! | `zermelo` | `x`, `y`, `T` | `theta_rad` | - | s T (canonical) |
 //! | `orbit-raising` | `r`, `theta_rad`, `u`, `v` | `phi_rad` | - | t (canonical) |
 //! | `double-integrator-switch` | `x`, `v` | - | `u` (phase control +1, 0, -1) | t |
+//! | `bryson-denham`, `bryson-denham-penalty` | `x`, `v` | `u` | - | t |
 //! | `min-time-climb` | `h_m`, `v_m_s`, `gamma_rad`, `m_kg`, `T_s` | `alpha_rad` | `mach`, `mass_flow_kg_s` | s T |
 //! | `shuttle-reentry`, `shuttle-reentry-heating-penalty` | `U_ft_s`, `chi_rad`, `r_ft`, `r_dot_ft_s`, `lat_rad`, `m_slug`, `lon_rad` | `cl`, `bank_rad` | `h_ft`, `v_ft_s`, `gamma_deg`, `lat_deg`, `alpha_deg`, `heat_rate_btu_ft2_s` | t |
 //! | `shuttle-reentry-heating` | as above | `s_slack` (`C_L = C_L,f(x) + s^2`), `bank_rad` | as above plus `cl` | t |
@@ -186,6 +187,7 @@ pub fn channels(name: &str) -> Option<Box<dyn ChannelSource>> {
         "zermelo" => fixed(&["x", "y", "T"], &["theta_rad"], Some(2)),
         "orbit-raising" => fixed(&["r", "theta_rad", "u", "v"], &["phi_rad"], None),
         "double-integrator-switch" => Some(Box::new(DoubleIntegrator)),
+        "bryson-denham" | "bryson-denham-penalty" => fixed(&["x", "v"], &["u"], None),
         "min-time-climb" => MinTimeClimb::dymos()
             .ok()
             .map(|p| Box::new(Climb(p)) as Box<dyn ChannelSource>),

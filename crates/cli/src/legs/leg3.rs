@@ -1380,6 +1380,7 @@ pub fn options_of(s: &Leg3Section) -> SolverOptions {
             factor: s.penalty_factor,
             max_gain: s.penalty_max_lb_per_psf2_s,
             tol: s.q_excess_tol_psf,
+            ..PenaltySchedule::default()
         },
         ..SolverOptions::default()
     }

@@ -272,6 +272,9 @@ fn options_of(cfg: &LegConfig) -> SolverOptions {
             factor: cfg.cost.penalty_factor,
             max_gain: cfg.cost.penalty_max_lb_per_psf2_s,
             tol: cfg.cost.q_excess_tol_psf,
+            multipliers: cfg.cost.penalty_multipliers,
+            multiplier_looseness: cfg.cost.multiplier_looseness,
+            ..PenaltySchedule::default()
         },
         ..SolverOptions::default()
     }

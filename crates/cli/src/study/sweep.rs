@@ -35,7 +35,9 @@
 //! not depend on the thread count. A point whose parent failed is solved cold. A leg whose
 //! warm start fails is solved again from the config's guess: after a step-control failure
 //! always, after the iteration limit when the guess's `q_track_psf` profile exceeds the point's
-//! Q_D (then from that profile capped at Q_D); the cold solve is reported if it converges.
+//! Q_D (then from that profile capped at Q_D); the cold solve is reported if it converges. A
+//! leg solved cold (the start point, or a point whose parent failed) that fails is solved
+//! again from the capped profile when its profile exceeds Q_D.
 //!
 //! In the chain, leg 2 of every point is set up with the `[initial_state]` of leg 1's end
 //! state (for its guess, which a warm start replaces) and then starts from that end state
@@ -565,8 +567,9 @@ pub struct LegPoint {
     /// When the warm-started solve failed (step control; or the iteration limit, when the
     /// config guess's Q-tracking profile exceeds the point's Q_D) and the leg, solved again
     /// from the config's guess (that profile capped at Q_D), converged (that solve is
-    /// reported): the failed attempt's iterations. (When the cold solve does not converge
-    /// either, the warm attempt is reported.)
+    /// reported): the failed attempt's iterations; likewise a failed cold solve (the
+    /// point's parent failed) followed by a converged solve from the capped profile. (When
+    /// the second solve does not converge either, the first attempt is reported.)
     pub warm_failed_iterations: Option<usize>,
     /// Propellant used on the leg \[lb\].
     pub propellant_lb: f64,
@@ -741,14 +744,16 @@ fn solve_point(
         // does not converge in 2000 iterations, from the capped one in 463)
         let mut warm_failed = None;
         let unsolved = sum.failure.is_some() || !sum.converged;
-        let capped = if cold_guess.is_some() && unsolved {
+        // (a point solved cold because its parent failed gets the capped profile too: leg 1
+        // at 500 psf when 579 psf failed)
+        let capped = if unsolved {
             capped_guess(&setup.config)
         } else {
             None
         };
         let retry = match (cold_guess, capped) {
-            (Some(_), Some(Err(e))) => return (legs_out, Err(e)),
-            (Some(_), Some(Ok(c))) => Some(c),
+            (_, Some(Err(e))) => return (legs_out, Err(e)),
+            (_, Some(Ok(c))) => Some(c),
             (Some(g), None) if sum.failure.is_some() => Some(g),
             _ => None,
         };

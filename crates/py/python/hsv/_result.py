@@ -239,7 +239,7 @@ def solve_problem(
 
     Args:
         name: one of :data:`hsv.PROBLEMS` (brachistochrone, zermelo, orbit-raising,
-            double-integrator-switch, min-time-climb).
+            double-integrator-switch, bryson-denham, min-time-climb, shuttle-reentry, ...).
         progress, output: as for :func:`hsv.solve`.
 
     Returns:
