@@ -157,7 +157,7 @@ def test_nominal_bytes_are_checked(local):
     b[-8] ^= 1  # the nominal's last figure (altitude_final_ft): the rebuilt one differs
     with pytest.raises(ValueError, match="altitude_final_ft"):
         executors.fly(text, bytes(b), 0, 1)
-    with pytest.raises(ValueError, match="HSVNOM01"):
+    with pytest.raises(ValueError, match="HSVNOM02"):
         executors.fly(text, b"not a nominal", 0, 1)
     with pytest.raises(ValueError, match="trailing|left"):
         hsv.study(STUDY, samples=2, nominal=local.nominal_bytes + b"\0")
@@ -401,9 +401,9 @@ def test_records_of_another_wire_version_or_study_are_refused(reopt):
     p, _summary, _text, local = reopt
     text = p.read_text()
     chunk = executors.fly(text, local.nominal_bytes, 0, 1)
-    assert chunk[:8] == b"HSVREC02"
-    with pytest.raises(ValueError, match="version HSVREC01, this build reads HSVREC02"):
-        hsv._hsv._study_csv(text, [b"HSVREC01" + chunk[8:]])
+    assert chunk[:8] == b"HSVREC03"
+    with pytest.raises(ValueError, match="version HSVREC02, this build reads HSVREC03"):
+        hsv._hsv._study_csv(text, [b"HSVREC02" + chunk[8:]])
     with pytest.raises(ValueError, match="records: malformed bytes"):
         hsv._hsv._study_csv(text, [chunk[:-3]])
     # the chunk of a study in other modes: the mode list does not match

@@ -36,7 +36,7 @@ pub const DISPERSION_COLUMNS: [&str; 13] = [
 ];
 
 /// Names (with units) of the outcome columns, in [`outcome_values`] order.
-pub const OUTCOME_COLUMNS: [&str; 9] = [
+pub const OUTCOME_COLUMNS: [&str; 10] = [
     "final_time_s",
     "q_miss_psf",
     "qdot_miss_psf_s",
@@ -45,11 +45,12 @@ pub const OUTCOME_COLUMNS: [&str; 9] = [
     "q_min_psf",
     "time_outside_5psf_s",
     "propellant_lb",
+    "altitude_min_ft",
     "altitude_final_ft",
 ];
 
 /// The outcome's values in [`OUTCOME_COLUMNS`] order.
-pub fn outcome_values(o: &Outcome) -> [f64; 9] {
+pub fn outcome_values(o: &Outcome) -> [f64; 10] {
     [
         o.final_time_s,
         o.q_miss_psf,
@@ -59,6 +60,7 @@ pub fn outcome_values(o: &Outcome) -> [f64; 9] {
         o.q_min_psf,
         o.time_outside_5psf_s,
         o.propellant_lb,
+        o.altitude_min_ft,
         o.altitude_final_ft,
     ]
 }

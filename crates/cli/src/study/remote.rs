@@ -25,15 +25,15 @@
 //!
 //! # Format
 //! Little-endian, self-describing only by an 8-byte magic whose last two digits are the
-//! format's version (`HSVNOM01`, `HSVREC02`): `u64` integers, `f64` as their IEEE bits (so NaN
+//! format's version (`HSVNOM02`, `HSVREC03`): `u64` integers, `f64` as their IEEE bits (so NaN
 //! and infinities survive, unlike JSON), strings as a `u64` length and UTF-8 bytes. Bytes of
 //! another version (e.g. `HSVREC01`, the records of a build before the re-solve figures were
 //! carried) are refused with [`RemoteError::Version`], never misread. The bytes are an
 //! exchange format between processes of the same build, not an archive format.
 //!
-//! A chunk of records (`HSVREC02`): the record count, then per record: the mode (`u64`, its
+//! A chunk of records (`HSVREC03`): the record count, then per record: the mode (`u64`, its
 //! position in [`Mode::ALL`]), the sample index, the 13 dispersion constants
-//! ([`DISPERSION_COLUMNS`]), the status (`1`: the 9 outcome figures of [`OUTCOME_COLUMNS`]
+//! ([`DISPERSION_COLUMNS`]), the status (`1`: the 10 outcome figures of [`OUTCOME_COLUMNS`]
 //! follow; `0`: the error text), and the re-solve (`0`: none; `1`: iterations, converged
 //! `0`/`1`, cost \[lb\], wall time \[s\]; mode `reoptimize` only).
 //!
@@ -64,11 +64,13 @@ use super::{ModeRecord, Nominal, SampleRecord, StudyError, run_study};
 use crate::config::{InitialState, LegConfig};
 use crate::legs;
 
-/// Magic of a nominal's bytes (format version 01).
-pub const NOMINAL_MAGIC: &[u8; 8] = b"HSVNOM01";
-/// Magic of a chunk of mode records (format version 02: each record with its mode and the
-/// re-solve's figures; version 01 carried the flown records only).
-pub const RECORDS_MAGIC: &[u8; 8] = b"HSVREC02";
+/// Magic of a nominal's bytes (format version 02: the figures with `altitude_min_ft`; 01
+/// without it).
+pub const NOMINAL_MAGIC: &[u8; 8] = b"HSVNOM02";
+/// Magic of a chunk of mode records (format version 03: the figures with `altitude_min_ft`;
+/// 02 without it; 01 carried the flown records only, without the mode and the re-solve's
+/// figures).
+pub const RECORDS_MAGIC: &[u8; 8] = b"HSVREC03";
 
 /// Errors of the serial forms.
 #[derive(Debug, Error)]
@@ -93,7 +95,7 @@ pub enum RemoteError {
         what: &'static str,
         /// The magic found, e.g. `HSVREC01`.
         got: String,
-        /// The magic this build reads, e.g. `HSVREC02`.
+        /// The magic this build reads, e.g. `HSVREC03`.
         want: &'static str,
     },
     /// Rebuilding the nominal (its leg config, vehicle) or flying samples failed.
@@ -428,7 +430,7 @@ pub fn decode_chunks<B: AsRef<[u8]>>(chunks: &[B]) -> Result<Vec<ModeRecord>, Re
 }
 
 /// The inverse of [`outcome_values`].
-fn outcome_from_values(v: [f64; 9]) -> Outcome {
+fn outcome_from_values(v: [f64; 10]) -> Outcome {
     Outcome {
         final_time_s: v[0],
         q_miss_psf: v[1],
@@ -438,7 +440,8 @@ fn outcome_from_values(v: [f64; 9]) -> Outcome {
         q_min_psf: v[5],
         time_outside_5psf_s: v[6],
         propellant_lb: v[7],
-        altitude_final_ft: v[8],
+        altitude_min_ft: v[8],
+        altitude_final_ft: v[9],
     }
 }
 
@@ -555,6 +558,7 @@ mod tests {
                 f64::MIN_POSITIVE,
                 0.1 + 0.2,
                 1e300,
+                -7.5,
                 -0.0,
             ]))
         } else {
@@ -653,7 +657,7 @@ mod tests {
             ),
         ];
         let b = encode_records(&recs);
-        assert_eq!(&b[..8], b"HSVREC02");
+        assert_eq!(&b[..8], b"HSVREC03");
         let back = decode_records(&b).unwrap();
         assert_eq!(bits(&back), bits(&recs));
         let split = [encode_records(&recs[..2]), encode_records(&recs[2..])];
@@ -852,7 +856,7 @@ mod tests {
             Err(RemoteError::Format { .. })
         ));
         let e = decode_nominal(&b).unwrap_err().to_string();
-        assert!(e.contains("nominal") && e.contains("HSVNOM01"), "{e}");
+        assert!(e.contains("nominal") && e.contains("HSVNOM02"), "{e}");
 
         // bytes of another version of the format: a typed error naming both versions
         let mut old = b.clone();
@@ -861,7 +865,7 @@ mod tests {
         assert!(
             matches!(
                 &e,
-                RemoteError::Version { what: "records", got, want: "HSVREC02" } if got == "HSVREC01"
+                RemoteError::Version { what: "records", got, want: "HSVREC03" } if got == "HSVREC01"
             ),
             "{e}"
         );

@@ -53,6 +53,10 @@ pub struct Outcome {
     pub time_outside_5psf_s: f64,
     /// Propellant used (initial minus final mass, times g0) \[lb\].
     pub propellant_lb: f64,
+    /// Lowest altitude on the step boundaries \[ft\] (below zero: the flight went through
+    /// the ground, which the model does not stop; such a sample's other figures are not
+    /// physical).
+    pub altitude_min_ft: f64,
     /// Altitude at the cutoff \[ft\].
     pub altitude_final_ft: f64,
 }
@@ -292,10 +296,13 @@ pub(crate) fn outcome(
 ) -> Outcome {
     let nb = sweep.n_boundaries();
     let (mut qmax, mut qmin, mut outside) = (f64::NEG_INFINITY, f64::INFINITY, 0.0);
+    let r_ref = p.model.options.planet.r_ref_ft;
+    let mut h_min = f64::INFINITY;
     let mut prev: Option<(f64, f64)> = None;
     let mut q_end = f64::NAN;
     for b in 0..nb {
         let q = q_of(sweep.state(b));
+        h_min = h_min.min(sweep.state(b)[0] - r_ref);
         qmax = qmax.max(q);
         qmin = qmin.min(q);
         let out = if (q - p.q_d_psf).abs() > Q_BAND_PSF {
@@ -321,7 +328,8 @@ pub(crate) fn outcome(
         q_min_psf: qmin,
         time_outside_5psf_s: outside,
         propellant_lb: (m0_slug - xf[6]) * G0_FT_S2,
-        altitude_final_ft: xf[0] - p.model.options.planet.r_ref_ft,
+        altitude_min_ft: h_min,
+        altitude_final_ft: xf[0] - r_ref,
     }
 }
 

@@ -31,7 +31,7 @@ class StudyResult:
             ``"reoptimize"``), ``status`` (object
             array: ``"ok"`` or the integration error), the outcome columns
             ``final_time_s, q_miss_psf, qdot_miss_psf_s, miss_tol, q_max_psf, q_min_psf,
-            time_outside_5psf_s, propellant_lb, altitude_final_ft`` (float64, NaN for a failed
+            time_outside_5psf_s, propellant_lb, altitude_min_ft, altitude_final_ft`` (float64, NaN for a failed
             sample), the re-solve columns of mode ``"reoptimize"`` ``solve_iterations,
             solve_converged, solve_cost_lb`` (float64: accepted iterations, 1.0 / 0.0 for
             converged, total cost J [lb]; NaN in the other modes and for a failed re-solve,
