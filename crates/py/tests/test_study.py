@@ -122,7 +122,7 @@ def test_study_equals_the_cli_json_and_csv(cli, local):
 def test_to_pandas_and_write_csv(local, tmp_path):
     import pandas as pd
     df = pd.DataFrame(local.samples)
-    assert df.shape == (len(local), 3 + 9 + 3 + 13)
+    assert df.shape == (len(local), 3 + 10 + 3 + 13)
     assert df.equals(local.to_pandas())
     path = tmp_path / "samples.csv"
     local.write_csv(path)
