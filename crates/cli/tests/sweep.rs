@@ -489,12 +489,20 @@ fn q_hold_gain_schedule_is_the_identity_at_its_reference() {
 
 /// A warm start that reaches its iteration limit is solved again from the config's guess with
 /// its Q-tracking profile capped at the point's Q_D (leg 1's shipped profile rises to 1000 psf):
-/// leg 1 at 500 psf warm-started from 1000 psf stops at 2000 iterations, the re-solve converges
-/// (463 iterations measured) below Q_D + 5 psf; the base point is untouched (the plain solve).
+/// leg 1 at 500 psf warm-started from 1000 psf stops at its limit (set to 2000 here), the
+/// re-solve converges (463 iterations measured) below Q_D + 5 psf; the base point is untouched
+/// (the plain solve).
 #[test]
 fn iteration_limit_is_retried_from_the_profile_capped_at_q_d() {
     let dir = tempfile::tempdir().unwrap();
-    std::fs::copy(cases().join("leg1.toml"), dir.path().join("leg1.toml")).unwrap();
+    let text = std::fs::read_to_string(cases().join("leg1.toml")).unwrap();
+    let (head, tail) = text.split_once("\nmax_iterations = ").unwrap();
+    let rest = tail.split_once('\n').unwrap().1;
+    std::fs::write(
+        dir.path().join("leg1.toml"),
+        format!("{head}\nmax_iterations = 2000\n{rest}"),
+    )
+    .unwrap();
     let path = qd_sweep(dir.path(), "leg1.toml", "[500.0, 1000.0]", "");
     let cfg = SweepConfig::load(&path).unwrap();
     assert_eq!(cfg.start, 1);
