@@ -520,3 +520,25 @@ fn iteration_limit_is_retried_from_the_profile_capped_at_q_d() {
     assert_eq!(base.legs[0].warm_failed_iterations, None);
     assert!(base.converged);
 }
+
+/// A leg solved cold (here the only point, the start) that fails is solved again from its
+/// Q-tracking profile capped at the point's Q_D: leg 1 at 500 psf from the shipped profile
+/// (rising to 1000 psf) ends in a step-control failure (1190 iterations measured), from the
+/// profile capped at 500 psf it converges (422) below Q_D + 5 psf.
+#[test]
+fn failed_cold_leg_is_retried_from_the_capped_profile() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(cases().join("leg1.toml"), dir.path().join("leg1.toml")).unwrap();
+    let path = qd_sweep(dir.path(), "leg1.toml", "[500.0]", "");
+    let cfg = SweepConfig::load(&path).unwrap();
+    let r = sweep::run(&cfg, 1, &no_progress).unwrap();
+    let p = &r.points[0];
+    eprintln!("{p:?}");
+    assert_eq!(p.warm_from, None);
+    assert!(p.converged, "{p:?}");
+    let first = p.legs[0]
+        .warm_failed_iterations
+        .expect("a failed first solve");
+    assert_eq!(p.iterations, first + p.legs[0].iterations);
+    assert!(p.q_max_psf < 505.0, "{p:?}");
+}

@@ -76,6 +76,25 @@ impl ControlHistory {
         &mut self.values
     }
 
+    /// A history from its node values (node-major, `values.len() / m` nodes,
+    /// at least two) with nodes `0, spacing, 2 spacing, ...`.
+    pub fn from_nodes(m: usize, spacing: f64, values: Vec<f64>) -> ControlHistory {
+        let n = values.len().checked_div(m).unwrap_or(2);
+        ControlHistory {
+            m,
+            spacing,
+            n,
+            values,
+        }
+    }
+
+    /// Interpolation weights `(w0, w1)` of nodes `seg` and `seg + 1` at t.
+    #[inline]
+    fn weights(&self, seg: usize, t: f64) -> (f64, f64) {
+        let w1 = ((t - self.node_time(seg)) / self.spacing).clamp(0.0, 1.0);
+        (1.0 - w1, w1)
+    }
+
     /// Evaluate u(t) into `out` within segment `seg` (between nodes `seg` and
     /// `seg + 1`); beyond the last node the last value is held.
     pub fn eval_in_segment(&self, seg: usize, t: f64, out: &mut [f64]) {
@@ -88,13 +107,22 @@ impl ControlHistory {
             out.copy_from_slice(self.node(n - 1));
             return;
         }
-        let w1 = ((t - self.node_time(seg)) / self.spacing).clamp(0.0, 1.0);
-        let w0 = 1.0 - w1;
+        let (w0, w1) = self.weights(seg, t);
         let a = &self.values[seg * m..(seg + 1) * m];
         let b = &self.values[(seg + 1) * m..(seg + 2) * m];
         for i in 0..m {
             out[i] = w0 * a[i] + w1 * b[i];
         }
+    }
+
+    /// Component `i` of u(t) within segment `seg` (as [`ControlHistory::eval_in_segment`]).
+    pub fn component_in_segment(&self, seg: usize, t: f64, i: usize) -> f64 {
+        let (m, n) = (self.m, self.n_nodes());
+        if seg + 1 >= n {
+            return self.values[(n - 1) * m + i];
+        }
+        let (w0, w1) = self.weights(seg, t);
+        w0 * self.values[seg * m + i] + w1 * self.values[(seg + 1) * m + i]
     }
 
     /// Evaluate u(t) (segment found from t).

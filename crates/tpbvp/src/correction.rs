@@ -138,7 +138,7 @@ impl Weights {
                         p.inequalities(t, x, u, ph, &mut cval);
                         p.inequality_jacobians(t, x, u, ph, &mut cx, &mut cu);
                         for j in 0..ni {
-                            let sj = gains.shift_at_node(j, k, ni);
+                            let sj = gains.shift_at_node(j, k);
                             if cval[j] + sj > 0.0 {
                                 let kj = 2.0 * gains.gains().get(j).copied().unwrap_or(0.0);
                                 for a in 0..m {

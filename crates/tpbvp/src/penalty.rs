@@ -16,10 +16,10 @@
 //! optimum without the gain growing, so the subproblems keep their
 //! conditioning (Bertsekas 1982, ch. 3; Nocedal & Wright 2006, section 17.4).
 //!
-//! The shift is a piecewise-linear function of time on the control nodes
-//! (the same grid and the same interpolation as [`ControlHistory`]), stored
-//! node-major with `n_inequalities` values per node; beyond the stored nodes
-//! the last value is held, as the control history does.
+//! The shifts are a piecewise-linear history on the control nodes: a
+//! [`ControlHistory`] with one component per inequality and the controls'
+//! node spacing, so they interpolate, hold beyond their last node and refine
+//! exactly as the controls do.
 
 use crate::control::ControlHistory;
 
@@ -30,13 +30,13 @@ use crate::control::ControlHistory;
 #[derive(Debug, Clone, Copy)]
 pub struct Penalties<'a> {
     gains: &'a [f64],
-    shifts: &'a [f64],
+    shifts: Option<&'a ControlHistory>,
 }
 
 impl<'a> Penalties<'a> {
-    /// Gains `K_j` and node-major shifts `s[k * n_inequalities + j]` (an
-    /// empty slice: no shift).
-    pub fn with_shifts(gains: &'a [f64], shifts: &'a [f64]) -> Penalties<'a> {
+    /// Gains `K_j` and the shifts `s_j(t)` (component j of `shifts`, on the
+    /// controls' node grid; `None`: no shift).
+    pub fn with_shifts(gains: &'a [f64], shifts: Option<&'a ControlHistory>) -> Penalties<'a> {
         Penalties { gains, shifts }
     }
 
@@ -50,32 +50,15 @@ impl<'a> Penalties<'a> {
     }
 
     /// Shift s_j at control node `k` (held beyond the last stored node).
-    pub fn shift_at_node(&self, j: usize, k: usize, ni: usize) -> f64 {
-        if self.shifts.is_empty() || ni == 0 {
-            return 0.0;
-        }
-        let nn = self.shifts.len() / ni;
-        self.shifts[k.min(nn - 1) * ni + j]
+    pub fn shift_at_node(&self, j: usize, k: usize) -> f64 {
+        self.shifts
+            .map_or(0.0, |h| h.node(k.min(h.n_nodes() - 1))[j])
     }
 
     /// Shift s_j(t) in control segment `seg` (linear between its nodes).
-    pub fn shift_in_segment(
-        &self,
-        j: usize,
-        ni: usize,
-        ctrl: &ControlHistory,
-        seg: usize,
-        t: f64,
-    ) -> f64 {
-        if self.shifts.is_empty() || ni == 0 {
-            return 0.0;
-        }
-        let nn = self.shifts.len() / ni;
-        if seg + 1 >= nn {
-            return self.shifts[(nn - 1) * ni + j];
-        }
-        let w1 = ((t - ctrl.node_time(seg)) / ctrl.spacing()).clamp(0.0, 1.0);
-        (1.0 - w1) * self.shifts[seg * ni + j] + w1 * self.shifts[(seg + 1) * ni + j]
+    pub fn shift_in_segment(&self, j: usize, seg: usize, t: f64) -> f64 {
+        self.shifts
+            .map_or(0.0, |h| h.component_in_segment(seg, t, j))
     }
 
     /// The penalty term of inequality j at value `c` and shift `s`: its
@@ -100,7 +83,10 @@ impl<'a> Penalties<'a> {
 
 impl<'a> From<&'a [f64]> for Penalties<'a> {
     fn from(gains: &'a [f64]) -> Self {
-        Penalties { gains, shifts: &[] }
+        Penalties {
+            gains,
+            shifts: None,
+        }
     }
 }
 
@@ -108,7 +94,7 @@ impl<'a> From<&'a Vec<f64>> for Penalties<'a> {
     fn from(gains: &'a Vec<f64>) -> Self {
         Penalties {
             gains: gains.as_slice(),
-            shifts: &[],
+            shifts: None,
         }
     }
 }
@@ -117,7 +103,7 @@ impl<'a, const N: usize> From<&'a [f64; N]> for Penalties<'a> {
     fn from(gains: &'a [f64; N]) -> Self {
         Penalties {
             gains: gains.as_slice(),
-            shifts: &[],
+            shifts: None,
         }
     }
 }
@@ -137,8 +123,7 @@ mod tests {
     #[test]
     fn shifted_term_slope_matches_central_differences() {
         let g = [2.0];
-        let s = [0.3, 0.3];
-        let p = Penalties::with_shifts(&g, &s);
+        let p = Penalties::from(&g);
         for c in [-0.5, -0.2, 0.1, 0.7] {
             let h = 1e-6;
             let fd = (p.term(0, c + h, 0.3).0 - p.term(0, c - h, 0.3).0) / (2.0 * h);
@@ -150,14 +135,14 @@ mod tests {
 
     #[test]
     fn shift_interpolates_on_the_control_nodes_and_holds_beyond() {
-        let ctrl = ControlHistory::uniform(1, 2.0, 2, |_, u| u[0] = 0.0);
-        let g = [1.0, 1.0];
         // two inequalities, three nodes (t = 0, 1, 2)
-        let s = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0];
-        let p = Penalties::with_shifts(&g, &s);
-        assert_eq!(p.shift_in_segment(0, 2, &ctrl, 0, 0.5), 1.0);
-        assert_eq!(p.shift_in_segment(1, 2, &ctrl, 1, 1.5), 4.0);
-        assert_eq!(p.shift_at_node(1, 7, 2), 5.0);
-        assert_eq!(p.shift_in_segment(0, 2, &ctrl, 2, 2.5), 4.0);
+        let s = ControlHistory::from_nodes(2, 1.0, vec![0.0, 1.0, 2.0, 3.0, 4.0, 5.0]);
+        let g = [1.0, 1.0];
+        let p = Penalties::with_shifts(&g, Some(&s));
+        assert_eq!(p.shift_in_segment(0, 0, 0.5), 1.0);
+        assert_eq!(p.shift_in_segment(1, 1, 1.5), 4.0);
+        assert_eq!(p.shift_at_node(1, 7), 5.0);
+        assert_eq!(p.shift_in_segment(0, 2, 2.5), 4.0);
+        assert_eq!(Penalties::from(&g).shift_in_segment(0, 1, 1.5), 0.0);
     }
 }

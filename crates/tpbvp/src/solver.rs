@@ -449,7 +449,7 @@ fn multiplier_residual<P: Problem + ?Sized>(
     p: &P,
     sweep: &Sweep,
     guess: &Guess,
-    shifts: &[f64],
+    pen: Penalties<'_>,
     node_c: &mut Vec<f64>,
 ) -> f64 {
     let ni = p.n_inequalities();
@@ -469,34 +469,10 @@ fn multiplier_residual<P: Problem + ?Sized>(
             c,
         );
         for j in 0..ni {
-            let s = if shifts.is_empty() {
-                0.0
-            } else {
-                shifts[k.min(shifts.len() / ni - 1) * ni + j]
-            };
-            worst = worst.max(c[j].max((-c[j]).min(s)));
+            worst = worst.max(c[j].max((-c[j]).min(pen.shift_at_node(j, k))));
         }
     }
     worst
-}
-
-/// Halve the node spacing of the multiplier shifts with the controls
-/// (linear interpolation, as [`ControlHistory::refine`]).
-fn refine_shifts(shifts: &mut Vec<f64>, ni: usize) {
-    if shifts.is_empty() || ni == 0 {
-        return;
-    }
-    let n = shifts.len() / ni;
-    let mut v = Vec::with_capacity((2 * n - 1) * ni);
-    for k in 0..n {
-        v.extend_from_slice(&shifts[k * ni..(k + 1) * ni]);
-        if k + 1 < n {
-            for j in 0..ni {
-                v.push(0.5 * (shifts[k * ni + j] + shifts[(k + 1) * ni + j]));
-            }
-        }
-    }
-    *shifts = v;
 }
 
 /// Solve `p` from `guess` (the steepest-descent iteration of Eqs V.38-V.56).
@@ -541,8 +517,8 @@ pub fn solve<P: Problem + ?Sized>(
     let npi = ns + p.n_params();
     let ni = p.n_inequalities();
     let mut gains = vec![opts.penalty.initial_gain; ni];
-    // multiplier shifts s = mu / (2 K), node-major (empty: none yet)
-    let mut shifts: Vec<f64> = Vec::new();
+    // multiplier shifts s = mu / (2 K) on the control nodes (None: none yet)
+    let mut shifts: Option<ControlHistory> = None;
     let mut node_c: Vec<f64> = Vec::new();
     let mut multiplier_updates = 0usize;
     let mut last_residual = f64::INFINITY;
@@ -562,7 +538,7 @@ pub fn solve<P: Problem + ?Sized>(
             &mut cur.controls,
             &cur.switches,
             &cur.params,
-            Penalties::with_shifts(&gains, &shifts),
+            Penalties::with_shifts(&gains, shifts.as_ref()),
             method,
             opts.max_steps,
         )
@@ -573,7 +549,7 @@ pub fn solve<P: Problem + ?Sized>(
             &cur.controls,
             &cur.switches,
             &cur.params,
-            Penalties::with_shifts(&gains, &shifts),
+            Penalties::with_shifts(&gains, shifts.as_ref()),
             method,
         )
         .map_err(SolveError::InitialGuess)?;
@@ -601,7 +577,7 @@ pub fn solve<P: Problem + ?Sized>(
                 &sweep,
                 &cur.controls,
                 &nu,
-                Penalties::with_shifts(&gains, &shifts),
+                Penalties::with_shifts(&gains, shifts.as_ref()),
                 opts.weighting,
             );
             let inf0 = influence(&sweep, &weights, m, q);
@@ -612,7 +588,7 @@ pub fn solve<P: Problem + ?Sized>(
                     &sweep,
                     &cur.controls,
                     &inf0.nu,
-                    Penalties::with_shifts(&gains, &shifts),
+                    Penalties::with_shifts(&gains, shifts.as_ref()),
                     opts.weighting,
                 );
                 influence(&sweep, &weights, m, q)
@@ -683,7 +659,8 @@ pub fn solve<P: Problem + ?Sized>(
             && viol <= opts.tol_constraints * f * loose
             && opt <= opts.tol_optimality * f * loose
         {
-            multiplier_residual(p, &sweep, &cur, &shifts, &mut node_c)
+            let pen = Penalties::with_shifts(&gains, shifts.as_ref());
+            multiplier_residual(p, &sweep, &cur, pen, &mut node_c)
                 .max(max_inequality(p, &sweep, &cur))
         } else {
             0.0
@@ -693,16 +670,9 @@ pub fn solve<P: Problem + ?Sized>(
             if update {
                 // mu <- max(0, mu + 2 K c) at the nodes, i.e. s <- max(0, s + c)
                 let nn = cur.controls.n_nodes();
-                let old = std::mem::take(&mut shifts);
-                shifts = (0..nn * ni)
-                    .map(|i| {
-                        let s_old = if old.is_empty() {
-                            0.0
-                        } else {
-                            old[(i / ni).min(old.len() / ni - 1) * ni + i % ni]
-                        };
-                        (s_old + node_c[i]).max(0.0)
-                    })
+                let pen = Penalties::with_shifts(&gains, shifts.as_ref());
+                let mut values: Vec<f64> = (0..nn * ni)
+                    .map(|i| (pen.shift_at_node(i % ni, i / ni) + node_c[i]).max(0.0))
                     .collect();
                 if residual > RAISE_RATIO * last_residual
                     && gains.iter().any(|g| *g < opts.penalty.max_gain)
@@ -711,18 +681,16 @@ pub fn solve<P: Problem + ?Sized>(
                         let g_new = (*g * opts.penalty.factor).min(opts.penalty.max_gain);
                         // keep the multipliers mu = 2 K s
                         for k in 0..nn {
-                            shifts[k * ni + j] *= *g / g_new;
+                            values[k * ni + j] *= *g / g_new;
                         }
                         *g = g_new;
                     }
                 }
-                if std::env::var_os("HSV_TPBVP_DEBUG").is_some() {
-                    eprintln!(
-                        "multiplier update {multiplier_updates} at iteration {iteration}: residual {residual:.3e} (last {last_residual:.3e}) gains {:?} max shift {:.3e}",
-                        &gains[..gains.len().min(4)],
-                        shifts.iter().fold(0.0f64, |a, v| a.max(*v))
-                    );
-                }
+                shifts = Some(ControlHistory::from_nodes(
+                    ni,
+                    cur.controls.spacing(),
+                    values,
+                ));
                 last_residual = residual;
                 multiplier_updates += 1;
                 alpha = opts.initial_alpha;
@@ -744,7 +712,9 @@ pub fn solve<P: Problem + ?Sized>(
                 c_psi = 1.0;
             } else if !final_level {
                 cur.controls.refine();
-                refine_shifts(&mut shifts, ni);
+                if let Some(h) = &mut shifts {
+                    h.refine();
+                }
                 level += 1;
             } else {
                 let mut sol = build_solution(&sweep, &cur, &scales, &inf, m, history, true, start);
@@ -753,7 +723,7 @@ pub fn solve<P: Problem + ?Sized>(
                 return Ok(sol);
             }
             extra_fevals += sweep.total_fevals();
-            let pen = Penalties::with_shifts(&gains, &shifts);
+            let pen = Penalties::with_shifts(&gains, shifts.as_ref());
             sweep = sweep_with(p, &mut cur, pen, method, opts.max_steps)
                 .map_err(SolveError::InitialGuess)?;
             prev_pg = None;
@@ -833,7 +803,7 @@ pub fn solve<P: Problem + ?Sized>(
                     &mut trial.controls,
                     &trial.switches,
                     &trial.params,
-                    Penalties::with_shifts(&gains, &shifts),
+                    Penalties::with_shifts(&gains, shifts.as_ref()),
                     method,
                     opts.max_steps,
                 )
@@ -866,7 +836,7 @@ pub fn solve<P: Problem + ?Sized>(
                         &trial.controls,
                         &trial.switches,
                         &trial.params,
-                        Penalties::with_shifts(&gains, &shifts),
+                        Penalties::with_shifts(&gains, shifts.as_ref()),
                         method,
                     ) {
                         Ok(()) => {

@@ -91,7 +91,6 @@ impl JacBuf {
 fn running<P: Problem + ?Sized>(
     p: &P,
     pen: Penalties<'_>,
-    ctrl: &ControlHistory,
     seg: usize,
     u: &[f64],
     c: &mut [f64],
@@ -101,11 +100,10 @@ fn running<P: Problem + ?Sized>(
 ) -> f64 {
     let mut l = p.running_cost(t, x, u, phase);
     if !c.is_empty() {
-        let ni = c.len();
         c.fill(0.0);
         p.inequalities(t, x, u, phase, c);
         for (j, cj) in c.iter().enumerate() {
-            let s = pen.shift_in_segment(j, ni, ctrl, seg, t);
+            let s = pen.shift_in_segment(j, seg, t);
             l += pen.term(j, *cj, s).0;
         }
     }
@@ -127,7 +125,7 @@ fn rhs<P: Problem + ?Sized>(
     let n = y.len() - 1;
     ctrl.eval_in_segment(seg, t, &mut sc.u);
     p.dynamics(t, &y[..n], &sc.u, phase, &mut out[..n]);
-    out[n] = running(p, gains, ctrl, seg, &sc.u, &mut sc.c, t, &y[..n], phase);
+    out[n] = running(p, gains, seg, &sc.u, &mut sc.c, t, &y[..n], phase);
     sc.fevals += 1;
 }
 
@@ -160,7 +158,7 @@ fn jacobians<P: Problem + ?Sized>(
         p.inequalities(t, x, &sc.u, phase, &mut sc.c);
         p.inequality_jacobians(t, x, &sc.u, phase, &mut sc.cx, &mut sc.cu);
         for j in 0..ni {
-            let s = gains.shift_in_segment(j, ni, ctrl, seg, t);
+            let s = gains.shift_in_segment(j, seg, t);
             let w = gains.term(j, sc.c[j], s).1;
             if w != 0.0 {
                 for i in 0..n {
@@ -1264,17 +1262,7 @@ impl Sweep {
             for i in before..after {
                 for (slot, ph) in [(0usize, i), (1usize, i + 1)] {
                     p.dynamics(t, x, &u, ph, &mut self.fp);
-                    let l = running(
-                        p,
-                        gains,
-                        ctrl,
-                        ctrl.segment_of(t),
-                        &u,
-                        &mut self.sc.c,
-                        t,
-                        x,
-                        ph,
-                    );
+                    let l = running(p, gains, ctrl.segment_of(t), &u, &mut self.sc.c, t, x, ph);
                     self.sc.fevals += 1;
                     hp[slot] = l + (0..n).map(|r| zt[r] * self.fp[r]).sum::<f64>();
                     for c in 0..q {

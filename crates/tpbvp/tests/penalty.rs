@@ -165,7 +165,7 @@ fn bounded_guess() -> Guess {
 /// (an update the iterate had no step to follow), 15 iterations, J within
 /// 2e-12 of -0.375 (the growing penalty: 6 raises to K = 1e6, J 6e-8 off).
 #[test]
-fn multipliers_reach_the_bound_at_a_fixed_gain() {
+fn multipliers_reach_the_bound() {
     let opts = SolverOptions {
         tol_optimality: 1e-10,
         penalty: hsv_tpbvp::PenaltySchedule {
