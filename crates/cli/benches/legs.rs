@@ -55,18 +55,18 @@ fn bench_legs(c: &mut Criterion) {
             s.propellant_lb
         })
     });
-    let setup = legs::setup(LegConfig::load(&case("leg2.toml")).unwrap(), &mut ()).unwrap();
+    let mut setup = legs::setup(LegConfig::load(&case("leg2.toml")).unwrap(), &mut ()).unwrap();
     g.bench_function("leg2_solve", |b| {
         b.iter(|| {
-            let s = legs::solve_setup(&setup, &mut ()).unwrap();
+            let s = legs::solve_setup(&mut setup, &mut ()).unwrap();
             assert!(s.converged);
             s.propellant_lb
         })
     });
-    let setup1 = legs::setup(variant("leg2.toml", "max_step_s", "1.0"), &mut ()).unwrap();
+    let mut setup1 = legs::setup(variant("leg2.toml", "max_step_s", "1.0"), &mut ()).unwrap();
     g.bench_function("leg2_solve_step1s", |b| {
         b.iter(|| {
-            let s = legs::solve_setup(&setup1, &mut ()).unwrap();
+            let s = legs::solve_setup(&mut setup1, &mut ()).unwrap();
             assert!(s.converged);
             s.propellant_lb
         })

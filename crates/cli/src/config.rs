@@ -254,6 +254,17 @@ pub struct TargetSection {
     /// Q = Q_D at the cutoff infeasible: give the Q the limit allows there.
     #[serde(default)]
     pub q_final_psf: Option<f64>,
+    /// Earth-relative flight-path angle at the cutoff \[deg\], a third terminal constraint
+    /// added to the seed's two (absent: none). Meant for leg 1 at a high Q_D, whose steep end
+    /// leg 2 cannot hold within the aero data (`LegProblem`'s `GammaFinal`); range [-30, 60].
+    #[serde(default)]
+    pub gamma_final_deg: Option<f64>,
+    /// Upper bound on the end flight-path angle \[deg\] (absent: none): the leg is solved with
+    /// the seed's conditions and, if it ends steeper than this, solved again from that solution
+    /// with `gamma(tau)` on the bound (an active set; `legs::solve_setup`). Exclusive with
+    /// `gamma_final_deg`; range [-30, 60].
+    #[serde(default)]
+    pub gamma_final_max_deg: Option<f64>,
 }
 
 /// `[heat]` (seed IV.B.2): heat-flux model (`hsv_dynamics::heating`) and
@@ -297,6 +308,8 @@ impl Default for TargetSection {
             v_target_ft_s: 20_000.0,
             q_target_psf: default_qd(),
             q_final_psf: None,
+            gamma_final_deg: None,
+            gamma_final_max_deg: None,
         }
     }
 }
@@ -566,6 +579,9 @@ pub struct SolverSection {
     /// Convergence: |dQ/dt(tau)| [psf/s].
     #[serde(default = "default_tolqd")]
     pub tol_qdot_psf_s: f64,
+    /// Convergence: |gamma(tau) - gamma_f| \[deg\] (with `target.gamma_final_deg`).
+    #[serde(default = "default_tolgamma")]
+    pub tol_gamma_deg: f64,
     /// Convergence: optimality measure relative to the cost scale [-].
     #[serde(default = "default_tolopt")]
     pub tol_optimality: f64,
@@ -616,6 +632,9 @@ fn default_tolq() -> f64 {
 fn default_tolqd() -> f64 {
     0.05
 }
+fn default_tolgamma() -> f64 {
+    0.05
+}
 fn default_tolopt() -> f64 {
     1e-6
 }
@@ -640,6 +659,7 @@ impl Default for SolverSection {
             max_iterations: default_iters(),
             tol_q_psf: default_tolq(),
             tol_qdot_psf_s: default_tolqd(),
+            tol_gamma_deg: default_tolgamma(),
             tol_optimality: default_tolopt(),
             quasi_newton: default_qn(),
             weighting: default_weighting(),
@@ -894,6 +914,18 @@ impl LegConfig {
         if let Some(q) = t.q_final_psf {
             ck.range("target.q_final_psf", q, 10.0, 3000.0)?;
         }
+        if let Some(g) = t.gamma_final_deg {
+            ck.range("target.gamma_final_deg", g, -30.0, 60.0)?;
+        }
+        if let Some(g) = t.gamma_final_max_deg {
+            ck.range("target.gamma_final_max_deg", g, -30.0, 60.0)?;
+            if t.gamma_final_deg.is_some() {
+                return Err(ck.invalid(
+                    "target.gamma_final_max_deg",
+                    "give either target.gamma_final_deg (an end condition) or target.gamma_final_max_deg (a bound), not both".into(),
+                ));
+            }
+        }
         if let Some(h) = &self.heat {
             ck.choice(
                 "heat.heat_model",
@@ -1029,6 +1061,7 @@ impl LegConfig {
         ck.count("solver.max_iterations", s.max_iterations, 0, 1_000_000)?;
         ck.positive("solver.tol_q_psf", s.tol_q_psf, 100.0)?;
         ck.positive("solver.tol_qdot_psf_s", s.tol_qdot_psf_s, 100.0)?;
+        ck.positive("solver.tol_gamma_deg", s.tol_gamma_deg, 10.0)?;
         ck.positive("solver.tol_optimality", s.tol_optimality, 1.0)?;
         ck.count("solver.quasi_newton", s.quasi_newton, 0, 200)?;
         ck.choice("solver.weighting", &s.weighting, &["identity", "min_h"])?;

@@ -317,6 +317,47 @@ fn shipped_qlimit_sweep_validates() {
     assert!((cfg.points[cfg.start].legs[1].target.q_target_psf - 1000.0).abs() < 40.0);
     // leg 2 still names leg 1 as its start (the sweep starts it from each point's leg-1 end)
     assert!(cfg.points[0].legs[1].start.is_some());
+    // leg 1's flight-path end bound, on leg 1 only
+    for p in &cfg.points {
+        assert_eq!(p.legs[0].target.gamma_final_max_deg, Some(20.0));
+        assert_eq!(p.legs[1].target.gamma_final_max_deg, None);
+    }
+}
+
+/// The shipped Q_D sweep, full size (legs 1 + 2 to 20,000 ft/s, 500-2000 psf, about 12 s on 2
+/// threads): with leg 1's end bounded at 20 deg, the trade converges within the aero data.
+/// Measured (2026-12-14, Intel Xeon): all 20 points converge, the bound active at 973.7 and
+/// 1210.5 psf, the lowest flown alpha -1.19 deg (the floor's penalty tolerance is 0.2 deg below
+/// -1), max Q at most 7.4 psf above Q_D, propellant falling from 181,833 lb at 500 psf to
+/// 119,113 lb at 2000 psf. Asserted: at least 18 of 20 (a leg-1 iteration path changes with
+/// the CPU's last libm bits, docs/ROBUSTNESS.md), and every converged point inside the data,
+/// at Q_D, and no more than 0.5 % above its lower-Q_D converged neighbour's propellant (the
+/// trade falls monotonically; 0.5 % is below the spread of leg 1's local minima, 8 %).
+#[test]
+fn shipped_qlimit_sweep_converges_within_the_aero_data() {
+    let cfg = SweepConfig::load(&cases().join("qlimit-sweep.toml")).unwrap();
+    let r = sweep::run(&cfg, 2, &no_progress).unwrap();
+    print!("{}", sweep::to_csv(&cfg, &r.points));
+    let converged: Vec<_> = r.points.iter().filter(|p| p.converged).collect();
+    assert!(converged.len() >= 18, "{} of 20 converged", converged.len());
+    for p in &converged {
+        let q_d = cfg.points[p.index].legs[1].target.q_target_psf;
+        assert!(p.alpha_min_deg > -1.2, "{p:?}");
+        assert!(p.q_max_psf < q_d + 10.0, "{p:?}");
+        let l1 = &p.legs[0];
+        assert!(l1.gamma_end_deg <= 20.0 + 0.05, "{l1:?}");
+        if l1.gamma_free_end_deg.is_some() {
+            assert!((l1.gamma_end_deg - 20.0).abs() <= 0.05, "{l1:?}");
+        }
+    }
+    for w in converged.windows(2) {
+        assert!(
+            w[1].propellant_lb < w[0].propellant_lb * 1.005,
+            "{:?} then {:?}",
+            w[0],
+            w[1]
+        );
+    }
 }
 
 #[test]

@@ -180,7 +180,7 @@ pub fn derived7<V: VehicleModel>(
         q_psf: b.q_psf,
         qdot_psf_s: qd,
         alpha_rad: alpha,
-        gamma_rad: (-v3 / vh).atan(),
+        gamma_rad: flight_path_angle_and_grad([v1, v2, v3]).0,
         psi_rad: v2.atan2(v1),
         gamma_dot_rad_s: gamma_dot,
         accel_relative_ft_s2: (v1 * e.f[3] + v2 * e.f[4] + v3 * e.f[5]) / vel,
@@ -203,6 +203,28 @@ pub fn derived7<V: VehicleModel>(
         inertial_speed_ft_s: vin,
         orbital_energy_ft2_s2: 0.5 * vin * vin + o.planet.gravity.potential(r, lat),
     }
+}
+
+/// Earth-relative flight-path angle `gamma = atan(-v_D / sqrt(v_N^2 + v_E^2))` \[rad\]
+/// (Eq V.76) of the NED velocity `v` [ft/s], and its gradient `d gamma / dv` [rad s/ft]:
+/// with `v_h = sqrt(v_N^2 + v_E^2)` and `V^2 = v_h^2 + v_D^2`,
+/// `d gamma/d v_N = v_D v_N / (v_h V^2)`, `d gamma/d v_E = v_D v_E / (v_h V^2)`,
+/// `d gamma/d v_D = -v_h / V^2` (from `d atan(y/x) = (x dy - y dx)/(x^2 + y^2)` with
+/// `y = -v_D`, `x = v_h`). Undefined for vertical flight (`v_h = 0`).
+///
+/// ```
+/// let (g, dg) = hsv_dynamics::derived::flight_path_angle_and_grad([3.0, 0.0, -4.0]);
+/// assert!((g - (4.0f64 / 3.0).atan()).abs() < 1e-15);
+/// assert!((dg[2] + 3.0 / 25.0).abs() < 1e-15);
+/// ```
+pub fn flight_path_angle_and_grad(v: [f64; 3]) -> (f64, [f64; 3]) {
+    let [v1, v2, v3] = v;
+    let vh = (v1 * v1 + v2 * v2).sqrt();
+    let vv = vh * vh + v3 * v3;
+    (
+        (-v3 / vh).atan(),
+        [v3 * v1 / (vh * vv), v3 * v2 / (vh * vv), -vh / vv],
+    )
 }
 
 /// Inertial speed `|v + omega x R|` [ft/s] at radius `r` \[ft\], latitude `lat`
@@ -240,4 +262,49 @@ pub fn accel_inertial_ft_s2(
 /// Mass flow in lbm/s from slug/s.
 pub fn mass_flow_lbm_s(slug_s: f64) -> f64 {
     slug_s * G0_FT_S2
+}
+
+#[cfg(test)]
+mod tests {
+    use super::flight_path_angle_and_grad;
+    use nalgebra::{ComplexField, U1, U3};
+    use num_dual::{Derivative, DualVec64};
+
+    /// The flight-path angle's gradient against central differences and forward-mode dual
+    /// numbers of the same formula, climbing, descending and level, in every quadrant of the
+    /// heading.
+    #[test]
+    fn flight_path_angle_gradient_matches_differences_and_duals() {
+        let cases = [
+            [1500.0, 300.0, -900.0],
+            [-800.0, 1900.0, 250.0],
+            [-20_000.0, -3000.0, 0.0],
+            [5.0, -7.0, -12.0],
+        ];
+        for v in cases {
+            let (g, dg) = flight_path_angle_and_grad(v);
+            let fd = hsv_fdcheck::central_jacobian(
+                |x, y| y[0] = flight_path_angle_and_grad([x[0], x[1], x[2]]).0,
+                &v,
+                1,
+                1e-6,
+            );
+            assert!(
+                hsv_fdcheck::max_rel_error(&dg, &fd, 1e-12) < 1e-7,
+                "{v:?}: {dg:?} vs {fd:?}"
+            );
+            let d =
+                |i: usize| DualVec64::<U3>::new(v[i], Derivative::derivative_generic(U3, U1, i));
+            let (n, e, dn) = (d(0), d(1), d(2));
+            let gd = (-dn / (n * n + e * e).sqrt()).atan();
+            let eps = gd.eps.unwrap_generic(U3, U1);
+            assert!((gd.re - g).abs() <= 1e-15 * g.abs().max(1.0));
+            for i in 0..3 {
+                assert!(
+                    (eps[i] - dg[i]).abs() <= 1e-15 * dg[i].abs().max(1e-6),
+                    "{v:?} {i}"
+                );
+            }
+        }
+    }
 }

@@ -579,6 +579,7 @@ pub fn leg_json(s: &LegSummary, output: Option<&str>) -> Value {
         "switch_times_s": Vec::<f64>::new(),
         "failure": s.failure,
         "fallback": s.fallback,
+        "gamma_free_end_deg": s.gamma_free_end_deg,
         "output": output,
     });
     // heat flux (seed IV.B.2), both in BTU/(ft^2 s); the limit null when off

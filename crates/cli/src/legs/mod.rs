@@ -28,7 +28,9 @@ use hsv_tpbvp::{
 
 use crate::config::{AlphaFloorMode, ConfigError, LegConfig};
 pub use guess::{Against, GuessError, GuessSchedule, Schedule};
+use hsv_dynamics::derived::flight_path_angle_and_grad;
 use problem::AlphaFloor;
+pub use problem::GammaFinal;
 pub use problem::LegProblem;
 
 /// Errors of a leg solve (each one line).
@@ -144,6 +146,10 @@ pub struct LegSummary {
     /// Set when the quasi-Newton solve failed and the leg was solved again
     /// by steepest descent (what happened to the first attempt).
     pub fallback: Option<String>,
+    /// With `target.gamma_final_max_deg`: the end flight-path angle \[deg\] of the solve
+    /// without the bound when it exceeded it, so that the leg was solved again with
+    /// `gamma(tau)` on the bound (`None`: the bound was not active, or not set).
+    pub gamma_free_end_deg: Option<f64>,
     /// The solver's solution (grid histories).
     pub solution: Solution,
     /// The previous leg, when it was solved on the way.
@@ -404,6 +410,10 @@ pub fn setup(cfg: LegConfig, observer: &mut dyn Observer) -> Result<LegSetup, Le
         AlphaFloorMode::Penalty => AlphaFloor::Penalty,
     };
     problem.q_final_psf = cfg.target.q_final_psf;
+    problem.gamma_final = cfg.target.gamma_final_deg.map(|g| GammaFinal {
+        target_rad: deg_to_rad(g),
+        tol_rad: deg_to_rad(cfg.solver.tol_gamma_deg),
+    });
     if let Some(h) = &cfg.heat {
         problem.heat.model = HeatModel::parse(&h.heat_model).unwrap_or_default();
         problem.heat.limit_btu_ft2_s = h.heat_flux_limit_btu_ft2_s;
@@ -579,7 +589,10 @@ pub fn named_state(p: &LegProblem, x: &[f64]) -> Vec<(&'static str, f64)> {
         ("mass_lb", x[6] * G0_FT_S2),
         ("speed_ft_s", (vh * vh + x[5] * x[5]).sqrt()),
         ("mach", p.mach(x)),
-        ("flight_path_angle_deg", rad_to_deg((-x[5] / vh).atan())),
+        (
+            "flight_path_angle_deg",
+            rad_to_deg(flight_path_angle_and_grad([x[3], x[4], x[5]]).0),
+        ),
         ("q_psf", q),
         ("qdot_psf_s", qd),
         ("alpha_deg", rad_to_deg(x[7])),
@@ -587,72 +600,68 @@ pub fn named_state(p: &LegProblem, x: &[f64]) -> Vec<(&'static str, f64)> {
     ]
 }
 
-/// Solve a prepared leg.
-pub fn solve_setup(setup: &LegSetup, observer: &mut dyn Observer) -> Result<LegSummary, LegError> {
-    let p = &setup.problem;
+/// Solve a prepared leg from its guess (a quasi-Newton solve whose step control collapses is
+/// solved again by steepest descent; a step-control stop reports the best iterate, not
+/// converged). With `target.gamma_final_max_deg` and a solve that ends steeper than the bound,
+/// the leg is solved again with the end flight-path angle on the bound ([`GammaFinal`]) and
+/// `setup.problem` keeps that condition (hence `&mut`); [`LegSummary::gamma_free_end_deg`]
+/// reports it.
+pub fn solve_setup(
+    setup: &mut LegSetup,
+    observer: &mut dyn Observer,
+) -> Result<LegSummary, LegError> {
     let t0 = std::time::Instant::now();
-    let first = hsv_tpbvp::solve(p, setup.guess.clone(), &setup.options, observer);
-    // L-BFGS reaches better leg-1 minima but its path is sensitive to
-    // last-bit changes; when its step control collapses, the leg is solved
-    // again from the guess by the seed's steepest descent (docs/LEGS.md)
-    // (the second attempt's iterations are numbered on from the first's, for
-    // the observer and in the returned record, which holds both attempts)
-    let mut fallback = None;
-    let first = match first {
-        Err(SolveError::StepFailure {
-            iteration,
-            cause,
-            best,
-            ..
-        }) if setup.options.quasi_newton > 0 && !best.interrupted => {
-            fallback = Some(format!(
-                "quasi-Newton solve stopped at iteration {iteration} ({cause}); solved again by steepest descent"
-            ));
-            let mut earlier = best.history;
-            let offset = earlier.last().map_or(0, |r| r.iteration + 1);
+    let mut run = attempt(setup, setup.guess.clone(), observer)?;
+    // `target.gamma_final_max_deg`: the bound by an active set. A solve that ends steeper
+    // than the bound is solved again with `gamma(tau) = bound` as a third terminal
+    // constraint, from the same guess (iterations numbered on: leg 1 at 1600 psf ends at 39
+    // deg free; from that solution the constrained solve stops in the step control at 28 deg,
+    // from the config's guess it converges); the setup keeps the constrained problem, so later
+    // solves of it (the sweep's retries) start constrained.
+    let mut gamma_free_end_deg = None;
+    if let (Some(max_deg), None) = (
+        setup.config.target.gamma_final_max_deg,
+        setup.problem.gamma_final,
+    ) {
+        let nb = run.sol.times.len();
+        let xf = &run.sol.states[(nb - 1) * 9..nb * 9];
+        let g_end = flight_path_angle_and_grad([xf[3], xf[4], xf[5]]).0;
+        let bound = GammaFinal {
+            target_rad: deg_to_rad(max_deg),
+            tol_rad: deg_to_rad(setup.config.solver.tol_gamma_deg),
+        };
+        if g_end > bound.target_rad + bound.tol_rad && !run.sol.interrupted {
+            gamma_free_end_deg = Some(rad_to_deg(g_end));
+            setup.problem.gamma_final = Some(bound);
+            let offset = run.sol.history.last().map_or(0, |r| r.iteration + 1);
             let wall = t0.elapsed().as_secs_f64();
-            let mut o = setup.options.clone();
-            o.quasi_newton = 0;
             let mut shifted = Offset {
                 inner: observer,
                 offset,
                 wall,
             };
-            hsv_tpbvp::solve(p, setup.guess.clone(), &o, &mut shifted).map(|mut s| {
-                s.iterations += offset;
-                for r in &mut s.history {
-                    r.iteration += offset;
-                    r.wall_s += wall;
-                }
-                earlier.append(&mut s.history);
-                s.history = earlier;
-                s
-            })
+            let mut second = attempt(setup, setup.guess.clone(), &mut shifted)?;
+            second.sol.iterations += offset;
+            for r in &mut second.sol.history {
+                r.iteration += offset;
+                r.wall_s += wall;
+            }
+            let mut earlier = std::mem::take(&mut run.sol.history);
+            earlier.append(&mut second.sol.history);
+            second.sol.history = earlier;
+            second.fallback = match (run.fallback.take(), second.fallback) {
+                (Some(a), Some(b)) => Some(format!("{a}; {b}")),
+                (a, b) => a.or(b),
+            };
+            run = second;
         }
-        r => r,
-    };
-    let (sol, failure) = match first {
-        Ok(s) => (s, None),
-        Err(SolveError::StepFailure {
-            best,
-            iteration,
-            rejections,
-            cause,
-            ..
-        }) => (
-            *best,
-            Some(format!(
-                "step control failed at iteration {iteration} after {rejections} rejected steps ({cause})"
-            )),
-        ),
-        Err(e) => {
-            return Err(LegError::Solve {
-                file: setup.config.file.clone(),
-                leg: p.leg,
-                message: e.to_string().replace('\n', " "),
-            });
-        }
-    };
+    }
+    let p = &setup.problem;
+    let Attempt {
+        sol,
+        failure,
+        fallback,
+    } = run;
     let nb = sol.times.len();
     let mut x_final = [0.0; 9];
     x_final.copy_from_slice(&sol.states[(nb - 1) * 9..nb * 9]);
@@ -682,9 +691,92 @@ pub fn solve_setup(setup: &LegSetup, observer: &mut dyn Observer) -> Result<LegS
         x_final,
         failure,
         fallback,
+        gamma_free_end_deg,
         solution: sol,
         previous: None,
     })
+}
+
+/// One solve of a set-up leg's problem from `guess`, with the steepest-descent fallback of a
+/// quasi-Newton solve whose step control collapsed and the step control's best iterate kept.
+struct Attempt {
+    sol: Solution,
+    failure: Option<String>,
+    fallback: Option<String>,
+}
+
+fn attempt(
+    setup: &LegSetup,
+    guess: Guess,
+    observer: &mut dyn Observer,
+) -> Result<Attempt, LegError> {
+    let p = &setup.problem;
+    let t0 = std::time::Instant::now();
+    let first = hsv_tpbvp::solve(p, guess.clone(), &setup.options, observer);
+    // L-BFGS reaches better leg-1 minima but its path is sensitive to
+    // last-bit changes; when its step control collapses, the leg is solved
+    // again from the guess by the seed's steepest descent (docs/LEGS.md)
+    // (the second attempt's iterations are numbered on from the first's, for
+    // the observer and in the returned record, which holds both attempts)
+    let mut fallback = None;
+    let first = match first {
+        Err(SolveError::StepFailure {
+            iteration,
+            cause,
+            best,
+            ..
+        }) if setup.options.quasi_newton > 0 && !best.interrupted => {
+            fallback = Some(format!(
+                "quasi-Newton solve stopped at iteration {iteration} ({cause}); solved again by steepest descent"
+            ));
+            let mut earlier = best.history;
+            let offset = earlier.last().map_or(0, |r| r.iteration + 1);
+            let wall = t0.elapsed().as_secs_f64();
+            let mut o = setup.options.clone();
+            o.quasi_newton = 0;
+            let mut shifted = Offset {
+                inner: observer,
+                offset,
+                wall,
+            };
+            hsv_tpbvp::solve(p, guess, &o, &mut shifted).map(|mut s| {
+                s.iterations += offset;
+                for r in &mut s.history {
+                    r.iteration += offset;
+                    r.wall_s += wall;
+                }
+                earlier.append(&mut s.history);
+                s.history = earlier;
+                s
+            })
+        }
+        r => r,
+    };
+    match first {
+        Ok(sol) => Ok(Attempt {
+            sol,
+            failure: None,
+            fallback,
+        }),
+        Err(SolveError::StepFailure {
+            best,
+            iteration,
+            rejections,
+            cause,
+            ..
+        }) => Ok(Attempt {
+            sol: *best,
+            failure: Some(format!(
+                "step control failed at iteration {iteration} after {rejections} rejected steps ({cause})"
+            )),
+            fallback,
+        }),
+        Err(e) => Err(LegError::Solve {
+            file: setup.config.file.clone(),
+            leg: p.leg,
+            message: e.to_string().replace('\n', " "),
+        }),
+    }
 }
 
 impl LegProblem {
@@ -725,7 +817,7 @@ pub fn solve_config_with_setup(
     observer: &mut dyn Observer,
 ) -> Result<(LegSetup, LegSummary), LegError> {
     let mut s = setup(cfg, observer)?;
-    let mut sum = solve_setup(&s, observer)?;
+    let mut sum = solve_setup(&mut s, observer)?;
     sum.previous = s.previous.take();
     Ok((s, sum))
 }

@@ -66,7 +66,7 @@
 use std::cell::RefCell;
 
 use hsv_dynamics::EvalContext;
-use hsv_dynamics::derived::{qdot7, qdot7_of_air, qdot7_of_eval};
+use hsv_dynamics::derived::{flight_path_angle_and_grad, qdot7, qdot7_of_air, qdot7_of_eval};
 use hsv_dynamics::heating::{HeatModel, Heating};
 use hsv_dynamics::model7::{AirData, Control7, Eval7, Model7, State7};
 use hsv_dynamics::units::G0_FT_S2;
@@ -227,6 +227,30 @@ pub struct LegProblem {
     /// Terminal dynamic-pressure target of `Psi` \[psf\] (`None`: `q_d_psf`).
     /// A heat-flux limit below the flux at (Q_D, V_targ) needs a lower one.
     pub q_final_psf: Option<f64>,
+    /// Optional third terminal constraint of `Psi`: the Earth-relative flight-path angle at
+    /// the cutoff (`None`: the seed's two, Eqs V.96-V.97). See [`GammaFinal`].
+    pub gamma_final: Option<GammaFinal>,
+}
+
+/// A terminal flight-path angle `Psi_3 = gamma(tau) - gamma_f` (Eq V.76; an addition to the
+/// seed's leg-1 conditions, `target.gamma_final_deg`).
+///
+/// Why: leg 1 ends with `Q = Q_D` and `dQ/dt = 0` (Eq V.96), which fixes the acceleration at
+/// the cutoff to `a = V^2 sin(gamma) / (2 H)` (`dQ/dt = 0` with `rho'/rho = -1/H` gives
+/// `h' = 2 H a / V`). Leg 2 must then keep `d2Q/dt2 = 0`, i.e. turn the path at
+/// `gamma' = -(a/V)(gamma + sin gamma)/cos gamma` (to first order in `H'` and `a'`), while the
+/// lift can at most pull it down at `(L_min/m - g cos gamma)/V`. With the aero data's lowest
+/// alpha (-1 deg, CL = -0.0187) the hold is reachable only below a flight-path angle of about
+/// 24.5 deg at 1000 psf and 26.6 deg at 2000 psf (V = 2000 ft/s, H = 20,800 ft; 22 deg with zero
+/// lift); a leg 1 that ends steeper (24-51 deg over Q_D = 1000-2000 psf along the Q_D sweep)
+/// hands leg 2 a pushover the data cannot fly. This constraint lets the
+/// user end leg 1 on a holdable path (docs/ROBUSTNESS.md, "Q_D trade").
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GammaFinal {
+    /// Target flight-path angle `gamma_f` \[rad\].
+    pub target_rad: f64,
+    /// Tolerance of `|gamma(tau) - gamma_f|` \[rad\] (the constraint's reference scale).
+    pub tol_rad: f64,
 }
 
 impl LegProblem {
@@ -272,6 +296,7 @@ impl LegProblem {
                 reference_alpha_rad: None,
             },
             q_final_psf: None,
+            gamma_final: None,
         }
     }
 
@@ -651,7 +676,7 @@ impl Problem for LegProblem {
         M
     }
     fn n_constraints(&self) -> usize {
-        2
+        2 + self.gamma_final.is_some() as usize
     }
     fn n_inequalities(&self) -> usize {
         (if self.leg == 1 { 3 } else { 1 })
@@ -770,6 +795,9 @@ impl Problem for LegProblem {
     fn constraints(&self, _t: f64, x: &[f64], psi: &mut [f64]) {
         psi[0] = self.q_and_grad(x).0 - self.q_final_target(x).0;
         psi[1] = self.qdot_and_grad(x).0;
+        if let Some(g) = self.gamma_final {
+            psi[2] = flight_path_angle_and_grad([x[3], x[4], x[5]]).0 - g.target_rad;
+        }
     }
     fn constraints_jacobian(&self, _t: f64, x: &[f64], psi_x: &mut [f64], _psi_t: &mut [f64]) {
         let (_, qx) = self.q_and_grad(x);
@@ -778,6 +806,11 @@ impl Problem for LegProblem {
             psi_x[i] = qx[i] - rx[i];
         }
         psi_x[N..2 * N].copy_from_slice(&self.qdot_and_grad(x).1);
+        if self.gamma_final.is_some() {
+            let row = &mut psi_x[2 * N..3 * N];
+            row.fill(0.0);
+            row[3..6].copy_from_slice(&flight_path_angle_and_grad([x[3], x[4], x[5]]).1);
+        }
     }
     fn max_time(&self) -> f64 {
         self.max_time_s
@@ -786,13 +819,22 @@ impl Problem for LegProblem {
         Scales {
             states: vec![1.0e4, 1.0e-3, 1.0e-3, 1.0e3, 1.0e2, 1.0e2, 1.0e2, 0.02, 0.1],
             controls: self.control_scales.to_vec(),
-            constraints: self.tol.to_vec(),
+            constraints: self
+                .tol
+                .iter()
+                .copied()
+                .chain(self.gamma_final.map(|g| g.tol_rad))
+                .collect(),
             params: vec![],
             cost: self.cost_ref_lb,
             time: self.time_ref_s,
         }
     }
     fn constraint_names(&self) -> Vec<String> {
-        vec!["q_minus_q_target_psf".into(), "qdot_psf_s".into()]
+        let mut names = vec!["q_minus_q_target_psf".into(), "qdot_psf_s".into()];
+        if self.gamma_final.is_some() {
+            names.push("gamma_minus_gamma_final_rad".into());
+        }
+        names
     }
 }

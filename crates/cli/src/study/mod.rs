@@ -126,6 +126,15 @@ impl Nominal {
         solve_wall_s: f64,
         file: String,
     ) -> Result<Nominal, StudyError> {
+        if p.gamma_final.is_some() {
+            return Err(StudyError::Nominal {
+                file,
+                message: "the leg ends on a flight-path angle (target.gamma_final_deg, or an \
+                          active target.gamma_final_max_deg); studies fly and steer the two Q \
+                          conditions of Eqs V.96-V.97 only: remove it from the study's leg"
+                    .into(),
+            });
+        }
         let template = LegTemplate::of(p);
         let leg = template.build();
         let mut sweep = Sweep::new(&leg);

@@ -589,6 +589,11 @@ pub struct LegPoint {
     pub optimality: f64,
     /// Solver failure (best iterate reported), if any.
     pub failure: Option<String>,
+    /// Earth-relative flight-path angle at the leg's cutoff \[deg\].
+    pub gamma_end_deg: f64,
+    /// With `target.gamma_final_max_deg` active: the end flight-path angle of the solve
+    /// without the bound \[deg\] (the leg was then solved again on the bound).
+    pub gamma_free_end_deg: Option<f64>,
 }
 
 /// One point of the trade table.
@@ -733,7 +738,7 @@ fn solve_point(
             setup.problem.x0 = x;
         }
         let cold_guess = warm.map(|w| std::mem::replace(&mut setup.guess, w[li].clone()));
-        let mut sum = match legs::solve_setup(&setup, &mut ()) {
+        let mut sum = match legs::solve_setup(&mut setup, &mut ()) {
             Ok(s) => s,
             Err(e) => return (legs_out, Err(e.to_string())),
         };
@@ -759,7 +764,7 @@ fn solve_point(
         };
         if let Some(g) = retry {
             setup.guess = g;
-            match legs::solve_setup(&setup, &mut ()) {
+            match legs::solve_setup(&mut setup, &mut ()) {
                 // the cold solve is reported when it converged
                 Ok(c) if c.converged && c.failure.is_none() => {
                     warm_failed = Some((sum.iterations, sum.wall_s));
@@ -783,6 +788,8 @@ fn solve_point(
             terminal: sum.terminal.clone(),
             optimality: sum.optimality,
             failure: sum.failure.clone(),
+            gamma_end_deg: gamma_end_deg(&sum.solution),
+            gamma_free_end_deg: sum.gamma_free_end_deg,
         });
         guesses.push(guess_of(&sum));
         if li + 1 < pc.legs.len() && (sum.failure.is_some() || !sum.converged) {
@@ -912,6 +919,14 @@ pub fn run(
 
 /// The lowest flown angle of attack (state 7 of the leg problems) over a solution's grid
 /// \[deg\].
+fn gamma_end_deg(sol: &hsv_tpbvp::Solution) -> f64 {
+    let n = crate::legs::problem::N;
+    let x = &sol.states[sol.states.len() - n..];
+    hsv_dynamics::derived::flight_path_angle_and_grad([x[3], x[4], x[5]])
+        .0
+        .to_degrees()
+}
+
 fn flown_alpha_min_deg(sol: &hsv_tpbvp::Solution) -> f64 {
     let n = crate::legs::problem::N;
     sol.states
@@ -921,7 +936,7 @@ fn flown_alpha_min_deg(sol: &hsv_tpbvp::Solution) -> f64 {
 }
 
 /// Column names of the trade table after the parameter columns, units in the names.
-pub const TABLE_COLUMNS: [&str; 12] = [
+pub const TABLE_COLUMNS: [&str; 13] = [
     "converged",
     "propellant_lb",
     "iterations",
@@ -934,11 +949,13 @@ pub const TABLE_COLUMNS: [&str; 12] = [
     "warm_from",
     "wave",
     "legs_iterations",
+    "legs_gamma_end_deg",
 ];
 
 /// The trade table as CSV: `index`, one column per parameter (its field), then
 /// [`TABLE_COLUMNS`] and `error` (`legs_iterations` per leg, e.g. `1241;130`, or `50+97` for a
-/// failed warm attempt of 50 iterations and the cold re-solve of 97).
+/// failed warm attempt of 50 iterations and the cold re-solve of 97; `legs_gamma_end_deg` the
+/// legs' end flight-path angles, `20.000*` when `target.gamma_final_max_deg` was active).
 pub fn to_csv(cfg: &SweepConfig, points: &[Point]) -> String {
     let mut s = String::from("index");
     for p in &cfg.sweep.parameter {
@@ -964,6 +981,18 @@ pub fn to_csv(cfg: &SweepConfig, points: &[Point]) -> String {
                 None => l.iterations.to_string(),
             })
             .collect();
+        let gammas: Vec<String> = p
+            .legs
+            .iter()
+            .map(|l| {
+                let star = if l.gamma_free_end_deg.is_some() {
+                    "*"
+                } else {
+                    ""
+                };
+                format!("{:.3}{star}", l.gamma_end_deg)
+            })
+            .collect();
         for c in [
             p.converged.to_string(),
             fmt_f64(p.propellant_lb),
@@ -977,6 +1006,7 @@ pub fn to_csv(cfg: &SweepConfig, points: &[Point]) -> String {
             p.warm_from.map_or(String::new(), |w| w.to_string()),
             p.wave.to_string(),
             its.join(";"),
+            gammas.join(";"),
             p.error.clone().unwrap_or_default(),
         ] {
             s.push(',');
