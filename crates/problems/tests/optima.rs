@@ -147,3 +147,48 @@ fn observer_stop_returns_the_current_iterate() {
     assert!(!capped.interrupted);
     assert_eq!(capped.cost.to_bits(), sol.cost.to_bits());
 }
+
+/// The observer sees every rejected trial step: on Bryson-Denham (steepest descent, no
+/// step-control restarts) the rejections it is told of for each iteration number are the
+/// `rejections` of that iteration's record, each with the merit ratio's figures.
+#[test]
+fn observer_sees_every_rejected_step() {
+    #[derive(Default)]
+    struct Count {
+        records: Vec<hsv_tpbvp::IterationRecord>,
+        rejected: std::collections::BTreeMap<usize, usize>,
+        last: Option<hsv_tpbvp::RejectionRecord>,
+    }
+    impl hsv_tpbvp::Observer for Count {
+        fn on_iteration(&mut self, r: &hsv_tpbvp::IterationRecord) {
+            self.records.push(r.clone());
+        }
+        fn on_rejection(&mut self, r: &hsv_tpbvp::RejectionRecord) {
+            let n = self.rejected.entry(r.iteration).or_default();
+            *n += 1;
+            assert_eq!(r.rejection, *n);
+            assert!(r.step > 0.0 && r.step <= 1.0 && r.trust > 0.0, "{r:?}");
+            self.last = Some(r.clone());
+        }
+    }
+    let b = BrysonDenham::default();
+    let mut c = Count::default();
+    let sol = solve(&b, b.default_guess(), &b.default_options(), &mut c).expect("solve");
+    assert!(sol.converged);
+    let total: usize = c.records.iter().map(|r| r.rejections).sum();
+    eprintln!("{} iterations, {total} rejected trials", sol.iterations);
+    assert!(total > 0, "no rejection to observe");
+    for r in &c.records {
+        assert_eq!(
+            c.rejected.get(&r.iteration).copied().unwrap_or(0),
+            r.rejections,
+            "iteration {}",
+            r.iteration
+        );
+    }
+    let last = c.last.unwrap();
+    assert!(
+        last.cause.contains("merit ratio") || !last.merit_change.is_finite(),
+        "{last:?}"
+    );
+}

@@ -16,6 +16,9 @@
 //! * `study` (`hsv.study`, `hsv.executors`): robustness studies as `hsv study`, the samples
 //!   flown in chunks from (study text, nominal bytes, index range), locally with rayon or as
 //!   Ray / Dask tasks ([`hsv_cli::study::remote`]).
+//! * `sweep` (`hsv.sweep`, and `hsv.study` of a `[sweep]` file): parameter sweeps as `hsv
+//!   study SWEEP.toml`, the points of each wave solved locally with rayon or as Ray / Dask
+//!   tasks from (sweep text, point, parent's point bytes) ([`hsv_cli::study::sweep_remote`]).
 //!
 //! The `hsv.Result` class and the argument handling of `hsv.solve` live in Python
 //! (`python/hsv/_result.py`) over the private functions registered here.
@@ -34,6 +37,7 @@ mod errors;
 mod history;
 mod solve;
 mod study;
+mod sweep;
 mod table;
 mod vehicle;
 
@@ -57,6 +61,11 @@ fn _hsv(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(study::study_assemble, m)?)?;
     m.add_function(wrap_pyfunction!(study::study_csv, m)?)?;
     m.add_function(wrap_pyfunction!(study::study_write_csv, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::is_sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_prepare, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_point, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_local, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_assemble, m)?)?;
     m.add("ConfigError", py.get_type::<errors::ConfigError>())?;
     m.add("SolveError", py.get_type::<errors::SolveError>())?;
     m.add("HistoryError", py.get_type::<errors::HistoryError>())?;

@@ -69,7 +69,7 @@ fn remember(bytes: Vec<u8>, n: Arc<Nominal>) {
 
 /// A study error as a Python exception: config and vehicle problems are `hsv.ConfigError`
 /// (unreadable files `OSError`), solver failures `hsv.SolveError`, bad bytes `ValueError`.
-fn study_error(e: RemoteError) -> PyErr {
+pub(crate) fn study_error(e: RemoteError) -> PyErr {
     let text = e.to_string();
     match e {
         RemoteError::Io { .. } => PyOSError::new_err(text),
@@ -247,7 +247,7 @@ fn mode_records(py: Python<'_>, study_text: &str, chunks: &[Vec<u8>]) -> PyResul
 /// The summary (`hsv study --json`'s aggregate object, as JSON text) and the per-sample
 /// columns (dict name -> numpy array: `index` int64, `mode` and `status` str lists, the
 /// outcome columns (NaN for a failed sample), the re-solve columns `solve_iterations`,
-/// `solve_converged` (1.0 / 0.0) and `solve_cost_lb` (NaN where the CSV's cells are empty: modes
+/// `solve_converged` (1.0 / 0.0), `solve_cost_lb` and `solve_optimality` (NaN where the CSV's cells are empty: modes
 /// other than `reoptimize`, failed re-solves) and the dispersion columns, float64) of the record
 /// chunks.
 #[pyfunction]
@@ -305,6 +305,7 @@ pub fn study_assemble<'py>(
         solve(|f| f64::from(u8::from(f.converged))).into_pyarray(py),
     )?;
     d.set_item("solve_cost_lb", solve(|f| f.cost_lb).into_pyarray(py))?;
+    d.set_item("solve_optimality", solve(|f| f.optimality).into_pyarray(py))?;
     for (c, name) in DISPERSION_COLUMNS.iter().enumerate() {
         let v: Vec<f64> = records.iter().map(|r| r.dispersion[c]).collect();
         let a: Bound<'py, PyArray1<f64>> = v.into_pyarray(py);

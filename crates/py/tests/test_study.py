@@ -122,7 +122,7 @@ def test_study_equals_the_cli_json_and_csv(cli, local):
 def test_to_pandas_and_write_csv(local, tmp_path):
     import pandas as pd
     df = pd.DataFrame(local.samples)
-    assert df.shape == (len(local), 3 + 10 + 3 + 13)
+    assert df.shape == (len(local), 3 + 10 + 4 + 13)
     assert df.equals(local.to_pandas())
     path = tmp_path / "samples.csv"
     local.write_csv(path)
@@ -295,7 +295,16 @@ SHORT_LEG2 = (
     ("v_target_ft_s = 20000.0", "v_target_ft_s = 6000.0"),
     ("intervals = 400", "intervals = 40"),
 )
-SOLVE_COLUMNS = ("solve_iterations", "solve_converged", "solve_cost_lb")
+SOLVE_COLUMNS = ("solve_iterations", "solve_converged", "solve_cost_lb", "solve_optimality")
+
+
+def short_leg2_text(replacements=SHORT_LEG2):
+    """The shipped leg 2's config with ``replacements`` made (each must apply)."""
+    text = (DATA / "cases" / "leg2.toml").read_text()
+    for a, b in replacements:
+        assert a in text
+        text = text.replace(a, b)
+    return text
 
 
 @pytest.fixture(scope="module")
@@ -308,11 +317,7 @@ def reopt(tmp_path_factory):
     if exe is None:
         pytest.skip("no hsv binary: set HSV_BIN or run `cargo build --release -p hsv-cli`")
     d = tmp_path_factory.mktemp("reopt")
-    leg = (DATA / "cases" / "leg2.toml").read_text()
-    for a, b in SHORT_LEG2:
-        assert a in leg
-        leg = leg.replace(a, b)
-    (d / "leg2-short.toml").write_text(leg)
+    (d / "leg2-short.toml").write_text(short_leg2_text())
     p = d / "study.toml"
     p.write_text(
         "[study]\nleg_config = \"leg2-short.toml\"\nseed = 11\nsamples = 3\nworst_cases = 1\n"
@@ -401,12 +406,120 @@ def test_records_of_another_wire_version_or_study_are_refused(reopt):
     p, _summary, _text, local = reopt
     text = p.read_text()
     chunk = executors.fly(text, local.nominal_bytes, 0, 1)
-    assert chunk[:8] == b"HSVREC03"
-    with pytest.raises(ValueError, match="version HSVREC02, this build reads HSVREC03"):
-        hsv._hsv._study_csv(text, [b"HSVREC02" + chunk[8:]])
+    assert chunk[:8] == b"HSVREC04"
+    with pytest.raises(ValueError, match="version HSVREC03, this build reads HSVREC04"):
+        hsv._hsv._study_csv(text, [b"HSVREC03" + chunk[8:]])
     with pytest.raises(ValueError, match="records: malformed bytes"):
         hsv._hsv._study_csv(text, [chunk[:-3]])
     # the chunk of a study in other modes: the mode list does not match
     other = text.replace('mode = ["open_loop", "closed_loop", "reoptimize"]', 'mode = ["reoptimize", "open_loop", "closed_loop"]')
     with pytest.raises(ValueError, match="record 0 \\(sample 0\\) is of mode open_loop"):
         hsv._hsv._study_csv(other, [chunk])
+
+
+# ---- parameter sweeps (hsv.sweep): the points of each wave as tasks (every executor) ----
+
+
+def strip_wall(v):
+    """A sweep table's JSON without its wall times (run-specific)."""
+    if isinstance(v, dict):
+        return {k: strip_wall(x) for k, x in v.items() if k != "wall_s"}
+    if isinstance(v, list):
+        return [strip_wall(x) for x in v]
+    return v
+
+
+SWEEP_RUN_KEYS = {"wall_s", "points_wall_s", "threads", "executor", "table_csv", "table_json", "plot_png"}
+
+
+@pytest.fixture(scope="module")
+def sweep_file(tmp_path_factory):
+    """A 3-point Q_D sweep (950, 1000, 1050 psf) of leg 1 chained with a short leg 2 (to 6000
+    ft/s, 40 intervals), in a temporary directory."""
+    d = tmp_path_factory.mktemp("sweep")
+    (d / "leg1.toml").write_text((DATA / "cases" / "leg1.toml").read_text())
+    # leg 2 keeps its [start] (leg 1 solved first; the sweep starts it from each point's end)
+    (d / "leg2-short.toml").write_text(short_leg2_text(SHORT_LEG2[1:]))
+    p = d / "sweep.toml"
+    p.write_text(
+        '[sweep]\nleg_config = "leg2-short.toml"\nthreads = 2\n[[sweep.parameter]]\n'
+        'field = "target.q_target_psf"\nlegs = [1, 2]\nvalues = [950.0, 1000.0, 1050.0]\n'
+    )
+    return p
+
+
+@pytest.fixture(scope="module")
+def sweep_local(sweep_file):
+    t0 = time.perf_counter()
+    r = hsv.sweep(sweep_file)
+    print(f"hsv.sweep (local, 3 points): {time.perf_counter() - t0:.2f} s")
+    return r
+
+
+def test_sweep_equals_the_cli(sweep_file, sweep_local, tmp_path):
+    exe = hsv_binary()
+    if exe is None:
+        pytest.skip("no hsv binary (set HSV_BIN or build hsv-cli)")
+    out = tmp_path / "cli"
+    done = subprocess.run([exe, "study", str(sweep_file), "-o", str(out), "--json"], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    cli = json.loads(done.stdout)
+    r = sweep_local
+    assert r.summary["executor"] == "LocalExecutor" and len(r) == 3
+    assert strip_wall(r.points) == strip_wall(json.loads((out / "sweep-table.json").read_text()))
+    assert {k: v for k, v in r.summary.items() if k not in SWEEP_RUN_KEYS} == {
+        k: v for k, v in cli.items() if k not in SWEEP_RUN_KEYS
+    }
+    # the CSV: the same text but for the wall-time column; the arrays hold its values
+    want = list(csv.DictReader((out / "sweep-table.csv").read_text().splitlines()))
+    got = list(csv.DictReader(r.to_csv().splitlines()))
+    assert [{k: v for k, v in row.items() if k != "wall_s"} for row in got] == [
+        {k: v for k, v in row.items() if k != "wall_s"} for row in want
+    ]
+    assert r.table["propellant_lb"].tolist() == [float(row["propellant_lb"]) for row in want]
+    assert list(r.table["converged"]) == [row["converged"] for row in want]
+    # warm starts: the start point (1000 psf) cold, the others from it
+    assert [p["warm_from"] for p in r.points] == [1, None, 1]
+    # (the cold start point's short leg 2 stops unconverged, 32 iterations; the warm ones converge)
+    assert [p["converged"] for p in r.points] == [True, False, True]
+    assert r.to_pandas().shape[0] == 3
+
+
+def test_sweep_thread_count_does_not_change_the_table(sweep_file, sweep_local):
+    r = hsv.sweep(sweep_file, threads=1)
+    assert strip_wall(r.points) == strip_wall(sweep_local.points)
+    assert r.summary["threads"] == 1
+
+
+def test_study_of_a_sweep_file_runs_the_sweep(sweep_file, sweep_local):
+    r = hsv.study(sweep_file)
+    assert isinstance(r, hsv.SweepResult)
+    assert strip_wall(r.points) == strip_wall(sweep_local.points)
+    with pytest.raises(TypeError, match="neither samples nor nominal"):
+        hsv.study(sweep_file, samples=3)
+
+
+def test_sweep_through_dask_gives_the_local_table(sweep_file, sweep_local, dask_client):
+    r = hsv.sweep(sweep_file, executors.DaskExecutor(dask_client))
+    assert r.summary["executor"] == "DaskExecutor"
+    assert strip_wall(r.points) == strip_wall(sweep_local.points)
+
+
+def test_sweep_through_ray_gives_the_local_table(sweep_file, sweep_local, ray_instance):
+    r = hsv.sweep(sweep_file, executors.RayExecutor())
+    assert r.summary["executor"] == "RayExecutor"
+    assert strip_wall(r.points) == strip_wall(sweep_local.points)
+
+
+def test_sweep_bad_inputs_are_typed_errors(sweep_file, tmp_path):
+    bad = sweep_file.parent / "bad.toml"
+    bad.write_text(sweep_file.read_text().replace("values = [950.0, 1000.0, 1050.0]", "from = 900.0\nto = 1000.0\npoints = 1"))
+    with pytest.raises(hsv.ConfigError, match=r"sweep\.parameter\[0\]\.points"):
+        hsv.sweep(bad)
+    with pytest.raises(OSError):
+        hsv.sweep(tmp_path / "missing.toml")
+    # a task's bytes of another point format version are refused
+    good = executors.solve_point(sweep_file.read_text(), str(sweep_file), str(sweep_file.parent), 1, 0)
+    assert good[:8] == b"HSVPNT01"
+    with pytest.raises(ValueError, match="HSVPNT00"):
+        executors.solve_point(sweep_file.read_text(), str(sweep_file), str(sweep_file.parent), 0, 1, 1, b"HSVPNT00" + good[8:])

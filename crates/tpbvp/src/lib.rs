@@ -53,6 +53,7 @@ pub use integrate::Method;
 pub use penalty::Penalties;
 pub use problem::{Problem, Scales};
 pub use solver::{
-    Guess, IterationRecord, Observer, PenaltySchedule, Solution, SolverOptions, solve, sweep_once,
+    Guess, IterationRecord, Observer, PenaltySchedule, RejectionRecord, Solution, SolverOptions,
+    solve, sweep_once,
 };
 pub use sweep::Sweep;

@@ -190,10 +190,35 @@ pub struct IterationRecord {
     pub wall_s: f64,
 }
 
+/// What the observer sees of a rejected trial step: the iterate is unchanged, and the step
+/// control (which sets the cost gain C_J and C_psi of Eqs V.54-V.56 through its trust radius)
+/// shrinks the step and tries again.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RejectionRecord {
+    /// The number of the iteration the trial would have been: the [`IterationRecord`] of that
+    /// number counts it in its `rejections` (unless a restart of the step control intervened).
+    pub iteration: usize,
+    /// Rejections so far in this iteration, this one included.
+    pub rejection: usize,
+    /// Step fraction s of the trial (the correction scaled to the trust radius).
+    pub step: f64,
+    /// Trust radius the trial was taken with.
+    pub trust: f64,
+    /// Measured merit change (NaN when the trial could not be evaluated).
+    pub merit_change: f64,
+    /// Predicted (linear) merit change (NaN when the trial could not be evaluated).
+    pub merit_change_predicted: f64,
+    /// Why it was rejected: the merit ratio, or the trial's integration error.
+    pub cause: String,
+}
+
 /// Receives progress; the solver never prints.
 pub trait Observer {
     /// Called after every iteration (and once for the initial guess).
     fn on_iteration(&mut self, record: &IterationRecord);
+
+    /// Called for every rejected trial step. Default: ignored.
+    fn on_rejection(&mut self, _record: &RejectionRecord) {}
 
     /// Polled after every iteration: `true` stops the solve cleanly, returning
     /// the current (best accepted) iterate with [`Solution::interrupted`] set.
@@ -751,6 +776,7 @@ pub fn solve<P: Problem + ?Sized>(
         let mut rejections = 0usize;
         let mut cause = String::new();
         loop {
+            let mut merit_change = (f64::NAN, f64::NAN);
             let cpsi = vec![c_psi; q];
             let (corr, lag_slope) = match qn.direction(&sweep, &weights, &inf, m, q) {
                 Some((du_q, dpi_q, slope)) => {
@@ -822,6 +848,7 @@ pub fn solve<P: Problem + ?Sized>(
                     * c_psi;
                 let dphi_pred = s * (lag_slope - rho * scales.cost.abs() * pen_pred);
                 let dphi = phi1 - phi0;
+                merit_change = (dphi, dphi_pred);
                 let noise = 1e-13 * (phi0.abs() + scales.cost.abs());
                 let ratio = if dphi_pred < -noise {
                     dphi / dphi_pred
@@ -883,18 +910,19 @@ pub fn solve<P: Problem + ?Sized>(
                     cause = format!(
                         "merit ratio {ratio:.3e} (dphi {dphi:.3e}, predicted {dphi_pred:.3e})"
                     );
-                    if std::env::var_os("HSV_TPBVP_DEBUG").is_some() {
-                        eprintln!(
-                            "reject: {cause} dJ {:.3e} psi0 {:?} psi1 {:?} nu {:?}",
-                            trial_sweep.cost - sweep.cost,
-                            sweep.psi,
-                            trial_sweep.psi,
-                            nu
-                        );
-                    }
                 }
             }
             rejections += 1;
+            observer.on_rejection(&RejectionRecord {
+                iteration: iteration + 1,
+                rejection: rejections,
+                step: s,
+                trust,
+                merit_change: merit_change.0,
+                merit_change_predicted: merit_change.1,
+                cause: cause.clone(),
+            });
+
             trust = 0.25 * s * size.max(1e-300);
             if s >= 1.0 {
                 alpha *= 0.5;

@@ -787,6 +787,13 @@ fn run_leg(leg: u32, args: &SolveArgs, out: &mut dyn Write) -> Result<(), CliErr
             for (n, v) in &s.terminal {
                 writeln!(out, "terminal      {n} = {v:.4e}").map_err(io_error)?;
             }
+            if let Some(g) = s.gamma_free_end_deg {
+                writeln!(
+                    out,
+                    "gamma bound   active: the free solve ended at {g:.3} deg, solved again on the bound"
+                )
+                .map_err(io_error)?;
+            }
             writeln!(out, "q max         {:.3} psf", s.q_max_psf).map_err(io_error)?;
             writeln!(out, "altitude min  {:.1} ft", s.altitude_min_ft).map_err(io_error)?;
             writeln!(

@@ -801,6 +801,11 @@ impl Observer for Offset<'_> {
         r.wall_s += self.wall;
         self.inner.on_iteration(&r);
     }
+    fn on_rejection(&mut self, record: &hsv_tpbvp::RejectionRecord) {
+        let mut r = record.clone();
+        r.iteration += self.offset;
+        self.inner.on_rejection(&r);
+    }
     fn stop_requested(&mut self) -> bool {
         self.inner.stop_requested()
     }

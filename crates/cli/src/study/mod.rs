@@ -29,6 +29,7 @@ pub mod remote;
 pub mod reoptimize;
 pub mod replay;
 pub mod sweep;
+pub mod sweep_remote;
 pub mod worst;
 
 use std::ops::Range;

@@ -112,11 +112,11 @@ pub fn to_csv(records: &[SampleRecord]) -> String {
 
 /// The per-sample table of a study in one or more modes ([`super::run_study`]) as CSV:
 /// `index, mode, status, outcome columns, solve_iterations, solve_converged, solve_cost_lb,
-/// dispersion columns` (the solve columns filled in mode `reoptimize` only).
+/// solve_optimality, dispersion columns` (the solve columns filled in mode `reoptimize` only).
 pub fn to_csv_modes(records: &[ModeRecord]) -> String {
     let mut s = String::from("index,mode,status,");
     s.push_str(&OUTCOME_COLUMNS.join(","));
-    s.push_str(",solve_iterations,solve_converged,solve_cost_lb,");
+    s.push_str(",solve_iterations,solve_converged,solve_cost_lb,solve_optimality,");
     s.push_str(&DISPERSION_COLUMNS.join(","));
     s.push('\n');
     for mr in records {
@@ -129,8 +129,10 @@ pub fn to_csv_modes(records: &[ModeRecord]) -> String {
             Some(f) => {
                 s.push_str(&format!(",{},{},", f.iterations, f.converged));
                 s.push_str(&fmt_f64(f.cost_lb));
+                s.push(',');
+                s.push_str(&fmt_f64(f.optimality));
             }
-            None => s.push_str(",,,"),
+            None => s.push_str(",,,,"),
         }
         push_dispersion(&mut s, &r.dispersion);
         s.push('\n');

@@ -25,17 +25,17 @@
 //!
 //! # Format
 //! Little-endian, self-describing only by an 8-byte magic whose last two digits are the
-//! format's version (`HSVNOM02`, `HSVREC03`): `u64` integers, `f64` as their IEEE bits (so NaN
+//! format's version (`HSVNOM02`, `HSVREC04`): `u64` integers, `f64` as their IEEE bits (so NaN
 //! and infinities survive, unlike JSON), strings as a `u64` length and UTF-8 bytes. Bytes of
 //! another version (e.g. `HSVREC01`, the records of a build before the re-solve figures were
 //! carried) are refused with [`RemoteError::Version`], never misread. The bytes are an
 //! exchange format between processes of the same build, not an archive format.
 //!
-//! A chunk of records (`HSVREC03`): the record count, then per record: the mode (`u64`, its
+//! A chunk of records (`HSVREC04`): the record count, then per record: the mode (`u64`, its
 //! position in [`Mode::ALL`]), the sample index, the 13 dispersion constants
 //! ([`DISPERSION_COLUMNS`]), the status (`1`: the 10 outcome figures of [`OUTCOME_COLUMNS`]
 //! follow; `0`: the error text), and the re-solve (`0`: none; `1`: iterations, converged
-//! `0`/`1`, cost \[lb\], wall time \[s\]; mode `reoptimize` only).
+//! `0`/`1`, cost \[lb\], optimality measure, wall time \[s\]; mode `reoptimize` only).
 //!
 //! ```no_run
 //! use hsv_cli::study::{config::StudyConfig, remote};
@@ -70,7 +70,7 @@ pub const NOMINAL_MAGIC: &[u8; 8] = b"HSVNOM02";
 /// Magic of a chunk of mode records (format version 03: the figures with `altitude_min_ft`;
 /// 02 without it; 01 carried the flown records only, without the mode and the re-solve's
 /// figures).
-pub const RECORDS_MAGIC: &[u8; 8] = b"HSVREC03";
+pub const RECORDS_MAGIC: &[u8; 8] = b"HSVREC04";
 
 /// Errors of the serial forms.
 #[derive(Debug, Error)]
@@ -95,7 +95,7 @@ pub enum RemoteError {
         what: &'static str,
         /// The magic found, e.g. `HSVREC01`.
         got: String,
-        /// The magic this build reads, e.g. `HSVREC03`.
+        /// The magic this build reads, e.g. `HSVREC04`.
         want: &'static str,
     },
     /// Rebuilding the nominal (its leg config, vehicle) or flying samples failed.
@@ -319,12 +319,14 @@ pub fn encode_records(records: &[ModeRecord]) -> Vec<u8> {
                     iterations,
                     converged,
                     cost_lb,
+                    optimality,
                     wall_s,
                 } = *f;
                 w.u64(1);
                 w.u64(iterations as u64);
                 w.u64(u64::from(converged));
                 w.f64(cost_lb);
+                w.f64(optimality);
                 w.f64(wall_s);
             }
         }
@@ -397,6 +399,7 @@ pub fn decode_records(bytes: &[u8]) -> Result<Vec<ModeRecord>, RemoteError> {
                     iterations,
                     converged,
                     cost_lb: r.f64()?,
+                    optimality: r.f64()?,
                     wall_s: r.f64()?,
                 })
             }
@@ -445,35 +448,42 @@ fn outcome_from_values(v: [f64; 10]) -> Outcome {
     }
 }
 
-struct Writer(Vec<u8>);
+/// The wire formats' writer (little-endian `u64`, `f64` bits, length-prefixed strings).
+#[derive(Default)]
+pub(super) struct Writer(pub(super) Vec<u8>);
 
 impl Writer {
-    fn u64(&mut self, v: u64) {
+    pub(super) fn u64(&mut self, v: u64) {
         self.0.extend_from_slice(&v.to_le_bytes());
     }
-    fn f64(&mut self, v: f64) {
+    pub(super) fn f64(&mut self, v: f64) {
         self.u64(v.to_bits());
     }
-    fn f64s(&mut self, v: &[f64]) {
+    pub(super) fn f64s(&mut self, v: &[f64]) {
         self.u64(v.len() as u64);
         for x in v {
             self.f64(*x);
         }
     }
-    fn str(&mut self, s: &str) {
+    pub(super) fn str(&mut self, s: &str) {
         self.u64(s.len() as u64);
         self.0.extend_from_slice(s.as_bytes());
     }
 }
 
-struct Reader<'a> {
+/// The wire formats' reader: typed errors with the offset, version checks by the magic.
+pub(super) struct Reader<'a> {
     b: &'a [u8],
     at: usize,
     what: &'static str,
 }
 
 impl<'a> Reader<'a> {
-    fn new(b: &'a [u8], what: &'static str, magic: &'static [u8; 8]) -> Result<Self, RemoteError> {
+    pub(super) fn new(
+        b: &'a [u8],
+        what: &'static str,
+        magic: &'static [u8; 8],
+    ) -> Result<Self, RemoteError> {
         let r = Reader { b, at: 0, what };
         // same kind (first 6 bytes), another version (last 2)
         if b.len() >= 8 && b[..6] == magic[..6] && b[..8] != magic[..] {
@@ -491,7 +501,7 @@ impl<'a> Reader<'a> {
         }
         Ok(Reader { at: 8, ..r })
     }
-    fn err(&self, message: String) -> RemoteError {
+    pub(super) fn err(&self, message: String) -> RemoteError {
         RemoteError::Format {
             what: self.what,
             offset: self.at,
@@ -506,14 +516,14 @@ impl<'a> Reader<'a> {
         self.at += n;
         Ok(s)
     }
-    fn u64(&mut self) -> Result<u64, RemoteError> {
+    pub(super) fn u64(&mut self) -> Result<u64, RemoteError> {
         let s = self.take(8)?;
         Ok(u64::from_le_bytes(s.try_into().expect("8 bytes")))
     }
-    fn f64(&mut self) -> Result<f64, RemoteError> {
+    pub(super) fn f64(&mut self) -> Result<f64, RemoteError> {
         Ok(f64::from_bits(self.u64()?))
     }
-    fn len(&mut self, unit: usize) -> Result<usize, RemoteError> {
+    pub(super) fn len(&mut self, unit: usize) -> Result<usize, RemoteError> {
         let n = self.u64()?;
         let left = (self.b.len() - self.at) / unit;
         if n > left as u64 {
@@ -521,16 +531,16 @@ impl<'a> Reader<'a> {
         }
         Ok(n as usize)
     }
-    fn f64s(&mut self) -> Result<Vec<f64>, RemoteError> {
+    pub(super) fn f64s(&mut self) -> Result<Vec<f64>, RemoteError> {
         let n = self.len(8)?;
         (0..n).map(|_| self.f64()).collect()
     }
-    fn str(&mut self) -> Result<String, RemoteError> {
+    pub(super) fn str(&mut self) -> Result<String, RemoteError> {
         let n = self.len(1)?;
         let s = self.take(n)?;
         String::from_utf8(s.to_vec()).map_err(|e| self.err(e.to_string()))
     }
-    fn end(&self) -> Result<(), RemoteError> {
+    pub(super) fn end(&self) -> Result<(), RemoteError> {
         if self.at != self.b.len() {
             return Err(self.err(format!("{} trailing bytes", self.b.len() - self.at)));
         }
@@ -633,6 +643,7 @@ mod tests {
             iterations,
             converged,
             cost_lb,
+            optimality: 3.5e-4,
             wall_s,
         }
     }
@@ -657,7 +668,7 @@ mod tests {
             ),
         ];
         let b = encode_records(&recs);
-        assert_eq!(&b[..8], b"HSVREC03");
+        assert_eq!(&b[..8], b"HSVREC04");
         let back = decode_records(&b).unwrap();
         assert_eq!(bits(&back), bits(&recs));
         let split = [encode_records(&recs[..2]), encode_records(&recs[2..])];
@@ -865,7 +876,7 @@ mod tests {
         assert!(
             matches!(
                 &e,
-                RemoteError::Version { what: "records", got, want: "HSVREC03" } if got == "HSVREC01"
+                RemoteError::Version { what: "records", got, want: "HSVREC04" } if got == "HSVREC01"
             ),
             "{e}"
         );
@@ -890,8 +901,8 @@ mod tests {
         bad[at_mode] = 3;
         let e = decode_records(&bad).unwrap_err().to_string();
         assert!(e.contains("record 0") && e.contains("mode tag 3"), "{e}");
-        // the last record's tail: re-solve tag, iterations, converged, cost, wall
-        let tail = b.len() - 5 * 8;
+        // the last record's tail: re-solve tag, iterations, converged, cost, optimality, wall
+        let tail = b.len() - 6 * 8;
         let mut bad = b.clone();
         bad[tail + 16] = 2;
         let e = decode_records(&bad).unwrap_err().to_string();

@@ -60,6 +60,10 @@ pub struct SolveFigures {
     pub converged: bool,
     /// Total cost J \[lb\] (propellant, penalties, smoothing).
     pub cost_lb: f64,
+    /// Optimality measure at the stop relative to the leg's cost scale (converged below the
+    /// nominal's `tol_optimality`, with the constraints met): how far from a stationary point
+    /// a solve that did not converge stopped.
+    pub optimality: f64,
     /// Wall time of the solve \[s\].
     pub wall_s: f64,
 }
@@ -99,6 +103,7 @@ pub fn resolve(
         iterations: sol.iterations,
         converged: sol.converged,
         cost_lb: sol.cost,
+        optimality: sol.optimality / p.cost_ref_lb,
         wall_s: sol.wall_s,
     };
     // fly the re-solved controls (fresh context) for the same figures as the other modes

@@ -820,6 +820,71 @@ fn numeric(v: &toml::Value) -> f64 {
     }
 }
 
+/// Solve point `i` of wave `wave` of a sweep from `warm` (the guesses of point `from`, one
+/// per leg of the chain) or cold, as [`run`] does for each point: the same call gives the same
+/// bits wherever it runs (the distributed sweeps of the Python wheel send the warm start as
+/// bytes, [`super::sweep_remote`]).
+pub fn solve_point_at(
+    cfg: &SweepConfig,
+    i: usize,
+    wave: usize,
+    from: Option<usize>,
+    warm: Option<&[Guess]>,
+) -> (Point, Option<PointSolutions>) {
+    let pc = &cfg.points[i];
+    let t = std::time::Instant::now();
+    let (legs_out, r) = solve_point(pc, warm);
+    let wall = t.elapsed().as_secs_f64();
+    let (sol, error) = match r {
+        Ok(s) => (Some(s), None),
+        Err(e) => (None, Some(e)),
+    };
+    let last_state = sol.as_ref().map(|s| &s.last.final_state);
+    let named = |k: &str| {
+        last_state
+            .and_then(|f| f.iter().find(|(n, _)| *n == k).map(|(_, v)| *v))
+            .unwrap_or(f64::NAN)
+    };
+    let p = Point {
+        index: i,
+        values: cfg
+            .sweep
+            .parameter
+            .iter()
+            .zip(&pc.values)
+            .map(|(p, v)| (p.field.clone(), value_text(v)))
+            .collect(),
+        numeric: pc.values.iter().map(numeric).collect(),
+        warm_from: from,
+        wave,
+        converged: error.is_none() && legs_out.iter().all(|l| l.converged && l.failure.is_none()),
+        iterations: legs_out
+            .iter()
+            .map(|l| l.iterations + l.warm_failed_iterations.unwrap_or(0))
+            .sum(),
+        propellant_lb: if error.is_none() {
+            legs_out.iter().map(|l| l.propellant_lb).sum()
+        } else {
+            f64::NAN
+        },
+        q_max_psf: legs_out
+            .iter()
+            .map(|l| l.q_max_psf)
+            .fold(f64::NEG_INFINITY, f64::max),
+        alpha_min_deg: legs_out
+            .iter()
+            .map(|l| l.alpha_min_deg)
+            .fold(f64::INFINITY, f64::min),
+        final_time_s: legs_out.iter().map(|l| l.final_time_s).sum(),
+        altitude_final_ft: named("altitude_ft"),
+        mass_final_lb: named("mass_lb"),
+        wall_s: wall,
+        legs: legs_out,
+        error,
+    };
+    (p, sol)
+}
+
 /// Run the sweep: the start point cold, then wave after wave warm-started (unless
 /// `[sweep] cold`), `threads` workers per wave (0: rayon's default). `on_point(done, total)`
 /// is called after each point (from the worker threads).
@@ -842,64 +907,13 @@ pub fn run(
         let results: Vec<(usize, Point, Option<PointSolutions>)> = pool.install(|| {
             wave.par_iter()
                 .map(|&i| {
-                    let pc = &cfg.points[i];
                     let from = if cfg.sweep.cold {
                         None
                     } else {
                         parent[i].filter(|p| sols[*p].is_some())
                     };
                     let warm = from.and_then(|p| sols[p].as_ref()).map(|s| &s.guesses[..]);
-                    let t = std::time::Instant::now();
-                    let (legs_out, r) = solve_point(pc, warm);
-                    let wall = t.elapsed().as_secs_f64();
-                    let (sol, error) = match r {
-                        Ok(s) => (Some(s), None),
-                        Err(e) => (None, Some(e)),
-                    };
-                    let last_state = sol.as_ref().map(|s| &s.last.final_state);
-                    let named = |k: &str| {
-                        last_state
-                            .and_then(|f| f.iter().find(|(n, _)| *n == k).map(|(_, v)| *v))
-                            .unwrap_or(f64::NAN)
-                    };
-                    let p = Point {
-                        index: i,
-                        values: cfg
-                            .sweep
-                            .parameter
-                            .iter()
-                            .zip(&pc.values)
-                            .map(|(p, v)| (p.field.clone(), value_text(v)))
-                            .collect(),
-                        numeric: pc.values.iter().map(numeric).collect(),
-                        warm_from: from,
-                        wave: w,
-                        converged: error.is_none()
-                            && legs_out.iter().all(|l| l.converged && l.failure.is_none()),
-                        iterations: legs_out
-                            .iter()
-                            .map(|l| l.iterations + l.warm_failed_iterations.unwrap_or(0))
-                            .sum(),
-                        propellant_lb: if error.is_none() {
-                            legs_out.iter().map(|l| l.propellant_lb).sum()
-                        } else {
-                            f64::NAN
-                        },
-                        q_max_psf: legs_out
-                            .iter()
-                            .map(|l| l.q_max_psf)
-                            .fold(f64::NEG_INFINITY, f64::max),
-                        alpha_min_deg: legs_out
-                            .iter()
-                            .map(|l| l.alpha_min_deg)
-                            .fold(f64::INFINITY, f64::min),
-                        final_time_s: legs_out.iter().map(|l| l.final_time_s).sum(),
-                        altitude_final_ft: named("altitude_ft"),
-                        mass_final_lb: named("mass_lb"),
-                        wall_s: wall,
-                        legs: legs_out,
-                        error,
-                    };
+                    let (p, sol) = solve_point_at(cfg, i, w, from, warm);
                     on_point(done.fetch_add(1, Ordering::Relaxed) + 1, n);
                     (i, p, sol)
                 })
@@ -917,8 +931,7 @@ pub fn run(
     })
 }
 
-/// The lowest flown angle of attack (state 7 of the leg problems) over a solution's grid
-/// \[deg\].
+/// The Earth-relative flight-path angle at the end of a solution's grid \[deg\] (Eq V.76).
 fn gamma_end_deg(sol: &hsv_tpbvp::Solution) -> f64 {
     let n = crate::legs::problem::N;
     let x = &sol.states[sol.states.len() - n..];
@@ -927,6 +940,8 @@ fn gamma_end_deg(sol: &hsv_tpbvp::Solution) -> f64 {
         .to_degrees()
 }
 
+/// The lowest flown angle of attack (state 7 of the leg problems) over a solution's grid
+/// \[deg\].
 fn flown_alpha_min_deg(sol: &hsv_tpbvp::Solution) -> f64 {
     let n = crate::legs::problem::N;
     sol.states
@@ -1060,7 +1075,12 @@ pub struct SweepSummary {
 
 /// Aggregate a sweep.
 pub fn summarize(cfg: &SweepConfig, r: &SweepResult) -> SweepSummary {
-    let pts = &r.points;
+    summarize_points(cfg, &r.points, r.wall_s)
+}
+
+/// [`summarize`] of a table assembled elsewhere (the points of a distributed sweep,
+/// [`super::sweep_remote`]) that took `wall_s` in all.
+pub fn summarize_points(cfg: &SweepConfig, pts: &[Point], wall_s: f64) -> SweepSummary {
     let others: Vec<&Point> = pts.iter().filter(|p| p.index != cfg.start).collect();
     let min = pts
         .iter()
@@ -1103,7 +1123,7 @@ pub fn summarize(cfg: &SweepConfig, r: &SweepResult) -> SweepSummary {
             others.iter().map(|p| p.iterations as f64).sum::<f64>() / others.len() as f64
         },
         min_propellant: min,
-        wall_s: r.wall_s,
+        wall_s,
         points_wall_s: pts.iter().map(|p| p.wall_s).sum(),
     }
 }

@@ -12,6 +12,8 @@ Vectorized over whole numpy arrays; the Rust code runs with the GIL released.
   ``hsv.Result`` (``summary``, ``histories`` as numpy arrays, ``iterations``).
 * ``hsv.study``: a robustness study, as ``hsv study``; its samples flown locally (rayon) or
   as Ray / Dask tasks through ``hsv.executors``, with the same results bit for bit.
+* ``hsv.sweep``: a parameter sweep, as ``hsv study SWEEP.toml``; the points of each wave
+  solved locally (rayon) or as Ray / Dask tasks, with the same table bit for bit.
 
 Warnings: ``hsv.OutOfRangeWarning`` (points outside a table or the atmosphere's range),
 ``hsv.TrimWarning`` (no elevon trim inside the limits), ``hsv.InterruptedWarning`` (a solve
@@ -46,6 +48,7 @@ from ._hsv import (
 )
 from ._result import PROBLEMS, Result, read_mcap, solve, solve_full, solve_problem
 from ._study import StudyResult, study
+from ._sweep import SweepResult, sweep
 from . import executors
 
 __all__ = [
@@ -59,6 +62,8 @@ __all__ = [
     "Result",
     "study",
     "StudyResult",
+    "sweep",
+    "SweepResult",
     "PROBLEMS",
     "ConfigError",
     "SolveError",

@@ -19,6 +19,8 @@ __all__ = [
     "Result",
     "study",
     "StudyResult",
+    "sweep",
+    "SweepResult",
     "PROBLEMS",
     "ConfigError",
     "SolveError",
@@ -274,7 +276,7 @@ def read_mcap(path: _Path) -> Result:
 class StudyResult:
     """A study's result: ``samples`` (column -> array, one row per sample and mode: ``index``,
     ``mode``, ``status``, the outcome, re-solve (``solve_iterations``, ``solve_converged``,
-    ``solve_cost_lb``: NaN outside mode ``reoptimize``) and dispersion columns of
+    ``solve_cost_lb``, ``solve_optimality``: NaN outside mode ``reoptimize``) and dispersion columns of
     ``study-samples.csv``), ``summary`` (the
     ``hsv study --json`` object), ``statistics``, ``nominal``, ``worst_cases``,
     ``nominal_bytes`` (the solved nominal, for ``study(nominal=...)``)."""
@@ -304,8 +306,33 @@ def study(
     threads: int | None = None,
     *,
     nominal: bytes | None = None,
-) -> StudyResult:
+) -> StudyResult | SweepResult:
     """Run a robustness study as ``hsv study CONFIG``: the nominal solved once here, the
     samples flown by ``executor`` (local rayon threads by default; Ray or Dask tasks through
     ``hsv.executors``), the same results bit for bit. ``nominal`` reuses an earlier result's
-    ``nominal_bytes``. Raises ConfigError, OSError, SolveError."""
+    ``nominal_bytes``. A ``[sweep]`` file runs :func:`sweep` and returns its SweepResult.
+    Raises ConfigError, OSError, SolveError."""
+
+class SweepResult:
+    """A sweep's result: ``table`` (column -> array, one row per point: the columns of
+    ``sweep-table.csv``), ``points`` (the rows of ``sweep-table.json``), ``summary`` (the
+    ``hsv study SWEEP --json`` object plus ``executor`` and ``threads``)."""
+
+    summary: dict[str, Any]
+    points: list[dict[str, Any]]
+    table: dict[str, NDArray[Any]]
+    def __len__(self) -> int: ...
+    def to_pandas(self) -> Any:
+        """The table as a pandas DataFrame."""
+    def to_csv(self) -> str:
+        """The table as the text of ``hsv study``'s ``sweep-table.csv``."""
+
+def sweep(
+    config: _Path,
+    executor: executors.Executor | Literal["local", "ray", "dask"] | None = None,
+    threads: int | None = None,
+) -> SweepResult:
+    """Run a parameter sweep as ``hsv study SWEEP.toml``: the points solved wave by wave, each
+    warm-started from a solved neighbour, by ``executor`` (local rayon threads by default; one
+    Ray or Dask task per point of a wave), the same table bit for bit. Raises ConfigError,
+    OSError."""

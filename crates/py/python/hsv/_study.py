@@ -33,8 +33,9 @@ class StudyResult:
             ``final_time_s, q_miss_psf, qdot_miss_psf_s, miss_tol, q_max_psf, q_min_psf,
             time_outside_5psf_s, propellant_lb, altitude_min_ft, altitude_final_ft`` (float64, NaN for a failed
             sample), the re-solve columns of mode ``"reoptimize"`` ``solve_iterations,
-            solve_converged, solve_cost_lb`` (float64: accepted iterations, 1.0 / 0.0 for
-            converged, total cost J [lb]; NaN in the other modes and for a failed re-solve,
+            solve_converged, solve_cost_lb, solve_optimality`` (float64: accepted iterations,
+            1.0 / 0.0 for converged, total cost J [lb], the optimality measure at the stop
+            relative to the leg's cost scale; NaN in the other modes and for a failed re-solve,
             where the CSV's cells are empty; whichever executor flew the samples) and the
             dispersion columns ``cl_relative, cl_additive, cd_relative,
             cd_additive, cm_relative, cm_additive, ct_relative, isp_relative,
@@ -125,7 +126,8 @@ def study(
 ) -> StudyResult:
     """Run a robustness study, as ``hsv study CONFIG [--samples N] [--threads N]`` does:
     solve the nominal leg once (here), fly every dispersed sample (through ``executor``),
-    and summarise.
+    and summarise. A ``[sweep]`` file runs :func:`hsv.sweep` instead (as ``hsv study`` does)
+    and returns its :class:`hsv.SweepResult`.
 
     Args:
         config: the study file (``[study]``: ``leg_config``, ``seed``, ``samples``, the
@@ -164,6 +166,13 @@ def study(
                        nominal=r.nominal_bytes)
     """
     kind, source = _config_source(config)
+    if _hsv._is_sweep(kind, source):
+        # a [sweep] file: as `hsv study SWEEP.toml`
+        from ._sweep import sweep
+
+        if samples is not None or nominal is not None:
+            raise TypeError(f"{source}: a sweep file takes neither samples nor nominal")
+        return sweep(config, executor, threads)
     ex = executor_of(executor, threads)
     text, _file, nom, n, nthreads, worst, solve_s = _hsv._study_prepare(kind, source, samples, threads, nominal)
     job = StudyJob(study_text=text, nominal=bytes(nom), samples=int(n), threads=int(nthreads))

@@ -19,10 +19,20 @@ local rayon run bit for bit.
 * :class:`DaskExecutor`: one ``dask.distributed`` task per chunk; the nominal is scattered
   once to every worker.
 
+Parameter sweeps (:func:`hsv.sweep`, or :func:`hsv.study` of a ``[sweep]`` file) go through
+the same executors: the points are solved wave by wave (each warm-started from a point of the
+wave before), and the points of one wave are independent tasks, each a call of
+:func:`solve_point` with the sweep file's text and directory, the point, its wave and its
+parent's result as bytes, returning the point's result as bytes (its table row and its
+solutions, the warm start of its children). A task reads the sweep's leg configs (and vehicle
+files) at the same absolute paths as the caller: on a cluster, a shared file system or the same
+checkout on every node. The table equals the local run's bit for bit, wall times aside.
+
 No cluster is started here beyond what Ray and Dask do themselves: connect to yours first
 (``ray.init(address=...)``, ``distributed.Client(...)``); see docs/ROBUSTNESS.md,
 "Distributed studies". Another engine is a subclass of :class:`Executor` whose
-:meth:`Executor.run` maps :func:`fly` over :attr:`StudyJob.chunks`.
+:meth:`Executor.map_tasks` runs a function over a list of argument tuples (and, for studies,
+whose :meth:`Executor.run` maps :func:`fly` over :attr:`StudyJob.chunks`).
 """
 
 from __future__ import annotations
@@ -32,7 +42,17 @@ from typing import Any, Optional, Sequence
 
 from . import _hsv
 
-__all__ = ["StudyJob", "Executor", "LocalExecutor", "RayExecutor", "DaskExecutor", "fly", "chunk_ranges"]
+__all__ = [
+    "StudyJob",
+    "SweepJob",
+    "Executor",
+    "LocalExecutor",
+    "RayExecutor",
+    "DaskExecutor",
+    "fly",
+    "solve_point",
+    "chunk_ranges",
+]
 
 
 def fly(study_text: str, nominal: bytes, start: int, stop: int, threads: int = 1) -> bytes:
@@ -45,6 +65,31 @@ def fly(study_text: str, nominal: bytes, start: int, stop: int, threads: int = 1
     bit against the solved one (a ``ValueError`` names the figure that differs, e.g. when the
     worker's vehicle file is not the caller's)."""
     return _hsv._study_fly(study_text, nominal, int(start), int(stop), int(threads))
+
+
+def solve_point(
+    text: str,
+    file: str,
+    directory: str,
+    index: int,
+    wave: int,
+    parent_index: Optional[int] = None,
+    parent: Optional[bytes] = None,
+) -> bytes:
+    """One sweep task: solve point ``index`` of the sweep (its file's text, name and directory)
+    in wave ``wave``, warm-started from ``parent`` (the bytes :func:`solve_point` returned for
+    point ``parent_index``; ``None``: from the config's guess), and return its result as bytes
+    (for :func:`hsv.sweep` to assemble and to pass to its children). The GIL is released
+    meanwhile."""
+    return _hsv._sweep_point(
+        text,
+        file,
+        directory,
+        int(index),
+        int(wave),
+        None if parent_index is None else int(parent_index),
+        None if parent is None else bytes(parent),
+    )
 
 
 def chunk_ranges(samples: int, chunk_size: int) -> list[tuple[int, int]]:
@@ -78,12 +123,68 @@ class StudyJob:
         return chunk_ranges(self.samples, chunk_size)
 
 
+@dataclasses.dataclass(frozen=True)
+class SweepJob:
+    """What an executor runs for a sweep.
+
+    Attributes:
+        text: the sweep file's TOML text.
+        file: its name (in error messages).
+        directory: the absolute directory its ``leg_config`` is relative to.
+        points: number of points (table order ``0..points``).
+        waves: the points of each wave, in solve order (the first: the start point).
+        parents: per point, the point of an earlier wave it is warm-started from (``None``:
+            the start point).
+        cold: ``[sweep] cold``: every point from the config's guess.
+        threads: the thread count asked for (the local executor's rayon threads; 0: all).
+    """
+
+    text: str
+    file: str
+    directory: str
+    points: int
+    waves: tuple
+    parents: tuple
+    cold: bool = False
+    threads: int = 0
+
+
 class Executor:
-    """Runs the chunks of a study: :meth:`run` returns one :func:`fly` result per chunk, in
-    index order (the chunks must cover ``0..job.samples`` in order, each once)."""
+    """Runs the tasks of a study or a sweep. :meth:`run` returns one :func:`fly` result per
+    chunk of a study, in index order (the chunks must cover ``0..job.samples`` in order, each
+    once); :meth:`run_sweep` one :func:`solve_point` result per point of a sweep, through
+    :meth:`map_tasks`."""
 
     def run(self, job: StudyJob) -> list[bytes]:  # pragma: no cover - interface
         raise NotImplementedError
+
+    def map_tasks(self, fn: Any, calls: Sequence[tuple]) -> list:  # pragma: no cover - interface
+        """``[fn(*args) for args in calls]``, the calls as independent tasks (any order, in
+        parallel); the results in the order of ``calls``."""
+        raise NotImplementedError
+
+    def run_sweep(self, job: SweepJob) -> list[bytes]:
+        """Solve the sweep wave by wave: the points of a wave are one :meth:`map_tasks` of
+        :func:`solve_point`, each with its parent's result (the warm start; none for a cold
+        sweep). Returns the points' results in table order."""
+        results: list[Optional[bytes]] = [None] * job.points
+        for w, wave in enumerate(job.waves):
+            calls = []
+            for i in wave:
+                p = None if job.cold else job.parents[i]
+                parent = None if p is None else results[p]
+                calls.append((job.text, job.file, job.directory, i, w, p, parent))
+            for i, out in zip(wave, self.map_tasks(solve_point, calls)):
+                if not isinstance(out, (bytes, bytearray, memoryview)):
+                    raise TypeError(
+                        f"{self!r}.map_tasks returned a {type(out).__name__} for sweep point {i}, "
+                        "expected the bytes of hsv.executors.solve_point"
+                    )
+                results[i] = bytes(out)
+        missing = [i for i, r in enumerate(results) if r is None]
+        if missing:
+            raise RuntimeError(f"sweep points {missing} are in no wave")
+        return [r for r in results if r is not None]
 
     def __repr__(self) -> str:
         fields = ", ".join(f"{k}={v!r}" for k, v in vars(self).items() if not k.startswith("_"))
@@ -101,6 +202,15 @@ class LocalExecutor(Executor):
     def run(self, job: StudyJob) -> list[bytes]:
         threads = job.threads if self.threads is None else self.threads
         return [fly(job.study_text, job.nominal, 0, job.samples, threads)]
+
+    def map_tasks(self, fn: Any, calls: Sequence[tuple]) -> list:
+        return [fn(*args) for args in calls]
+
+    def run_sweep(self, job: SweepJob) -> list[bytes]:
+        """The sweep as ``hsv study SWEEP.toml`` runs it: in this process, the points of each
+        wave on ``threads`` rayon threads."""
+        threads = job.threads if self.threads is None else self.threads
+        return [bytes(b) for b in _hsv._sweep_local(job.text, job.file, job.directory, int(threads))]
 
 
 class RayExecutor(Executor):
@@ -133,6 +243,15 @@ class RayExecutor(Executor):
             for a, b in job.chunks(self.chunk_size)
         ]
         return list(ray.get(refs))
+
+    def map_tasks(self, fn: Any, calls: Sequence[tuple]) -> list:
+        """One Ray task per call, each asking for ``threads_per_task`` CPUs."""
+        import ray
+
+        if not ray.is_initialized():
+            ray.init()
+        task = ray.remote(fn).options(num_cpus=self.threads_per_task, **self.remote_options)
+        return list(ray.get([task.remote(*args) for args in calls]))
 
 
 class DaskExecutor(Executor):
@@ -167,6 +286,19 @@ class DaskExecutor(Executor):
             return list(client.gather(futures))
         finally:
             client.cancel([nominal, *futures])
+
+    def map_tasks(self, fn: Any, calls: Sequence[tuple]) -> list:
+        """One ``dask.distributed`` task per call."""
+        client = self.client
+        if client is None:
+            from distributed import get_client
+
+            client = get_client()
+        futures = [client.submit(fn, *args, pure=False) for args in calls]
+        try:
+            return list(client.gather(futures))
+        finally:
+            client.cancel(futures)
 
 
 def executor_of(executor: Any, threads: Optional[int]) -> Executor:
