@@ -66,6 +66,7 @@ fn _hsv(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sweep::sweep_point, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep_local, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep_assemble, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_write_csv, m)?)?;
     m.add("ConfigError", py.get_type::<errors::ConfigError>())?;
     m.add("SolveError", py.get_type::<errors::SolveError>())?;
     m.add("HistoryError", py.get_type::<errors::HistoryError>())?;

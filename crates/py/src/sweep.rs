@@ -16,6 +16,7 @@
 
 use std::path::{Path, PathBuf};
 
+use hsv_cli::output::write_atomic;
 use hsv_cli::study::sweep::{self, SweepConfig};
 use hsv_cli::study::sweep_remote;
 use pyo3::exceptions::{PyOSError, PyValueError};
@@ -192,4 +193,13 @@ pub fn sweep_assemble(
         serde_json::to_string(&points).map_err(json_err)?,
         sweep::to_csv(&cfg, &points),
     ))
+}
+
+/// Write a sweep's table text (`SweepResult.to_csv()`) to `path`, atomically (temporary file
+/// and rename, as `hsv study` writes its files).
+#[pyfunction]
+#[pyo3(name = "_sweep_write_csv")]
+pub fn sweep_write_csv(py: Python<'_>, csv: &str, path: PathBuf) -> PyResult<()> {
+    py.detach(|| write_atomic(&path, csv.as_bytes()))
+        .map_err(|e| PyOSError::new_err(format!("{}: {e}", path.display())))
 }

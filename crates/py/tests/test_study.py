@@ -483,6 +483,9 @@ def test_sweep_equals_the_cli(sweep_file, sweep_local, tmp_path):
     # (the cold start point's short leg 2 stops unconverged, 32 iterations; the warm ones converge)
     assert [p["converged"] for p in r.points] == [True, False, True]
     assert r.to_pandas().shape[0] == 3
+    r.write_csv(tmp_path / "table.csv")
+    assert (tmp_path / "table.csv").read_text() == r.to_csv()
+    assert "3 points, 2 converged" in repr(r)
 
 
 def test_sweep_thread_count_does_not_change_the_table(sweep_file, sweep_local):

@@ -326,6 +326,8 @@ class SweepResult:
         """The table as a pandas DataFrame."""
     def to_csv(self) -> str:
         """The table as the text of ``hsv study``'s ``sweep-table.csv``."""
+    def write_csv(self, path: _Path) -> None:
+        """Write that CSV to ``path`` atomically."""
 
 def sweep(
     config: _Path,

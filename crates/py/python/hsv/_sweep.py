@@ -10,6 +10,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import os
 import time
 from typing import Any, Optional, Union
 
@@ -66,6 +67,10 @@ class SweepResult:
         """The table as the text of ``hsv study``'s ``sweep-table.csv``."""
         return self._csv
 
+    def write_csv(self, path: PathLike) -> None:
+        """Write :meth:`to_csv` to ``path`` (atomically: temporary file and rename)."""
+        _hsv._sweep_write_csv(self._csv, os.fspath(path))
+
     def __len__(self) -> int:
         return len(self.points)
 
@@ -99,7 +104,7 @@ def sweep(
 
     Returns:
         a :class:`SweepResult`: ``table`` (dict of numpy arrays), ``points``, ``summary``,
-        ``to_csv()``, ``to_pandas()``.
+        ``to_csv()``, ``write_csv(path)``, ``to_pandas()``.
 
     Raises:
         hsv.ConfigError: bad sweep or leg config (the message names the file, the field and
