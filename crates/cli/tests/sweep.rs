@@ -583,3 +583,25 @@ fn failed_cold_leg_is_retried_from_the_capped_profile() {
     assert_eq!(p.iterations, first + p.legs[0].iterations);
     assert!(p.q_max_psf < 505.0, "{p:?}");
 }
+
+/// The shipped interpolation sweep (a string-valued parameter, legs 1 + 2 full size, about 1.5 s):
+/// every scheme converges; `vehicle_file` (the vehicle file's own per-table choice) is
+/// `tensor_hermite` on every winged-cone table, so that point is the start's solution bit for
+/// bit (0 iterations); the seed's `draper` Hermite and `linear` tables move the ascent's
+/// propellant by less than 0.5 % (measured: -0.08 % and -0.26 %).
+#[test]
+fn shipped_interpolation_sweep_converges_for_every_scheme() {
+    let cfg = SweepConfig::load(&cases().join("interpolation-sweep.toml")).unwrap();
+    let r = sweep::run(&cfg, 2, &no_progress).unwrap();
+    print!("{}", sweep::to_csv(&cfg, &r.points));
+    let p = &r.points;
+    assert_eq!(p.len(), 4);
+    assert!(p.iter().all(|x| x.converged), "{p:?}");
+    assert_eq!(p[1].values[0].1, "tensor_hermite");
+    assert_eq!(p[1].iterations, 0);
+    assert_eq!(p[1].propellant_lb.to_bits(), p[0].propellant_lb.to_bits());
+    for x in &p[2..] {
+        let rel = (x.propellant_lb / p[0].propellant_lb - 1.0).abs();
+        assert!(x.iterations > 0 && rel < 5e-3, "{x:?}");
+    }
+}
