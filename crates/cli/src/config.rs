@@ -260,7 +260,7 @@ pub struct TargetSection {
     #[serde(default)]
     pub gamma_final_deg: Option<f64>,
     /// Upper bound on the end flight-path angle \[deg\] (absent: none): the leg is solved with
-    /// the seed's conditions and, if it ends steeper than this, solved again from that solution
+    /// the seed's conditions and, if it ends steeper than this, solved again from the same guess
     /// with `gamma(tau)` on the bound (an active set; `legs::solve_setup`). Exclusive with
     /// `gamma_final_deg`; range [-30, 60].
     #[serde(default)]

@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use hsv_cli::config::LegConfig;
 use hsv_cli::legs;
 use hsv_cli::study::Nominal;
-use hsv_tpbvp::{Method, Problem, Sweep};
+use hsv_tpbvp::{Method, Problem, sweep_once};
 
 fn cases() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../data/cases")
@@ -62,18 +62,8 @@ fn flight_path_end_jacobian_matches_finite_differences() {
     assert_eq!(p.n_constraints(), 3);
     assert_eq!(p.constraint_names()[2], "gamma_minus_gamma_final_rad");
     let mut g = s.guess.clone();
-    let mut sweep = Sweep::new(p);
-    sweep
-        .forward(
-            p,
-            &mut g.controls,
-            &[],
-            &[],
-            &vec![1.0; p.n_inequalities()],
-            Method::Rk4Discrete { max_step: 1.0 },
-            1_000_000,
-        )
-        .unwrap();
+    let gains = vec![1.0; p.n_inequalities()];
+    let sweep = sweep_once(p, &mut g, &gains, Method::Rk4Discrete { max_step: 1.0 }).unwrap();
     let (n, q) = (9, 3);
     let nb = sweep.n_boundaries();
     let steps: Vec<f64> = p.scales().states.iter().map(|s| 1e-4 * s).collect();

@@ -115,20 +115,14 @@ pub fn sweep_point<'py>(
 ) -> PyResult<Bound<'py, PyBytes>> {
     let out = py
         .detach(|| {
-            let warm = match &parent {
-                Some(b) => sweep_remote::decode_point(b)?.1,
-                None => None,
-            };
-            let from = parent_index.filter(|_| warm.is_some());
-            let warm_bytes = warm.as_deref().map(sweep_remote::encode_warm);
             sweep_remote::solve_point_task(
                 text,
                 file,
                 Path::new(dir),
                 index,
                 wave,
-                from,
-                warm_bytes.as_deref(),
+                parent_index,
+                parent.as_deref(),
             )
         })
         .map_err(study_error)?;

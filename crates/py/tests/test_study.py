@@ -480,8 +480,9 @@ def test_sweep_equals_the_cli(sweep_file, sweep_local, tmp_path):
     assert list(r.table["converged"]) == [row["converged"] for row in want]
     # warm starts: the start point (1000 psf) cold, the others from it
     assert [p["warm_from"] for p in r.points] == [1, None, 1]
-    # (the cold start point's short leg 2 stops unconverged, 32 iterations; the warm ones converge)
-    assert [p["converged"] for p in r.points] == [True, False, True]
+    # the warm-started points converge (the cold start point's short leg 2 stops unconverged on
+    # the development machine, 32 iterations; whichever it does, the CLI's table says the same)
+    assert r.points[0]["converged"] and r.points[2]["converged"]
     assert r.to_pandas().shape[0] == 3
     r.write_csv(tmp_path / "table.csv")
     assert (tmp_path / "table.csv").read_text() == r.to_csv()

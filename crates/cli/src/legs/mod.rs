@@ -641,14 +641,12 @@ pub fn solve_setup(
                 wall,
             };
             let mut second = attempt(setup, setup.guess.clone(), &mut shifted)?;
-            second.sol.iterations += offset;
-            for r in &mut second.sol.history {
-                r.iteration += offset;
-                r.wall_s += wall;
-            }
-            let mut earlier = std::mem::take(&mut run.sol.history);
-            earlier.append(&mut second.sol.history);
-            second.sol.history = earlier;
+            continue_after(
+                std::mem::take(&mut run.sol.history),
+                offset,
+                wall,
+                &mut second.sol,
+            );
             second.fallback = match (run.fallback.take(), second.fallback) {
                 (Some(a), Some(b)) => Some(format!("{a}; {b}")),
                 (a, b) => a.or(b),
@@ -729,7 +727,7 @@ fn attempt(
             fallback = Some(format!(
                 "quasi-Newton solve stopped at iteration {iteration} ({cause}); solved again by steepest descent"
             ));
-            let mut earlier = best.history;
+            let earlier = best.history;
             let offset = earlier.last().map_or(0, |r| r.iteration + 1);
             let wall = t0.elapsed().as_secs_f64();
             let mut o = setup.options.clone();
@@ -740,13 +738,7 @@ fn attempt(
                 wall,
             };
             hsv_tpbvp::solve(p, guess, &o, &mut shifted).map(|mut s| {
-                s.iterations += offset;
-                for r in &mut s.history {
-                    r.iteration += offset;
-                    r.wall_s += wall;
-                }
-                earlier.append(&mut s.history);
-                s.history = earlier;
+                continue_after(earlier, offset, wall, &mut s);
                 s
             })
         }
@@ -779,10 +771,34 @@ fn attempt(
     }
 }
 
+impl LegSummary {
+    /// A figure of [`LegSummary::final_state`] by name (`"altitude_ft"`,
+    /// `"flight_path_angle_deg"`, ...).
+    pub fn final_value(&self, name: &str) -> Option<f64> {
+        self.final_state
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, v)| *v)
+    }
+}
+
 impl LegProblem {
     fn constraint_names_owned(&self) -> Vec<String> {
         hsv_tpbvp::Problem::constraint_names(self)
     }
+}
+
+/// `s`, solved after the attempt whose records are `earlier` (through an [`Offset`] of
+/// `offset` iterations and `wall` seconds), as its continuation: its iteration count and
+/// records numbered on, `earlier` prepended to its history.
+fn continue_after(mut earlier: Vec<IterationRecord>, offset: usize, wall: f64, s: &mut Solution) {
+    s.iterations += offset;
+    for r in &mut s.history {
+        r.iteration += offset;
+        r.wall_s += wall;
+    }
+    earlier.append(&mut s.history);
+    s.history = earlier;
 }
 
 /// Forwards to an observer with the iteration numbers and wall times

@@ -788,7 +788,7 @@ fn solve_point(
             terminal: sum.terminal.clone(),
             optimality: sum.optimality,
             failure: sum.failure.clone(),
-            gamma_end_deg: gamma_end_deg(&sum.solution),
+            gamma_end_deg: sum.final_value("flight_path_angle_deg").unwrap_or(f64::NAN),
             gamma_free_end_deg: sum.gamma_free_end_deg,
         });
         guesses.push(guess_of(&sum));
@@ -839,10 +839,9 @@ pub fn solve_point_at(
         Ok(s) => (Some(s), None),
         Err(e) => (None, Some(e)),
     };
-    let last_state = sol.as_ref().map(|s| &s.last.final_state);
     let named = |k: &str| {
-        last_state
-            .and_then(|f| f.iter().find(|(n, _)| *n == k).map(|(_, v)| *v))
+        sol.as_ref()
+            .and_then(|s| s.last.final_value(k))
             .unwrap_or(f64::NAN)
     };
     let p = Point {
@@ -929,15 +928,6 @@ pub fn run(
         solutions: sols,
         wall_s: t0.elapsed().as_secs_f64(),
     })
-}
-
-/// The Earth-relative flight-path angle at the end of a solution's grid \[deg\] (Eq V.76).
-fn gamma_end_deg(sol: &hsv_tpbvp::Solution) -> f64 {
-    let n = crate::legs::problem::N;
-    let x = &sol.states[sol.states.len() - n..];
-    hsv_dynamics::derived::flight_path_angle_and_grad([x[3], x[4], x[5]])
-        .0
-        .to_degrees()
 }
 
 /// The lowest flown angle of attack (state 7 of the leg problems) over a solution's grid

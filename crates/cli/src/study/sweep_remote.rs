@@ -3,26 +3,24 @@
 //! [`super::sweep::run`] solves the points wave by wave, each from the solutions of a point
 //! of the wave before ([`SweepConfig::waves`]). The points of one wave are independent, so an
 //! executor (the Python wheel's Ray and Dask executors) can solve them as tasks: the caller
-//! sends each task the sweep file's text and directory, the point, its wave and the warm
-//! start as bytes ([`encode_warm`]: the parent's control histories, one per leg); the task
-//! rebuilds the [`SweepConfig`] (reading the leg configs at the same paths), calls
-//! [`super::sweep::solve_point_at`] exactly as the local run does and returns the point's
-//! figures and its own solutions as bytes ([`encode_point`]); the caller keeps the solutions
-//! for the next wave and assembles the table ([`decode_point`]). The solve is the local run's
+//! sends each task the sweep file's text and directory, the point, its wave and its parent's
+//! bytes (the warm start: the parent's control histories, one per leg); the task
+//! ([`solve_point_task`]) rebuilds the [`SweepConfig`] (reading the leg configs at the same
+//! paths), calls [`super::sweep::solve_point_at`] exactly as the local run does and returns
+//! the point's figures and its own solutions as bytes ([`encode_point`]); the caller passes
+//! them to the point's children and assembles the table ([`decode_point`]). The solve is the local run's
 //! code on the same inputs, so the table equals `hsv study SWEEP.toml`'s bit for bit (wall
 //! times aside).
 //!
 //! # Format
-//! As [`super::remote`]'s: an 8-byte magic with the version (`HSVWRM01`, `HSVPNT01`),
-//! little-endian `u64`s, `f64` bits, length-prefixed UTF-8 strings; bytes of another version
-//! are refused with [`RemoteError::Version`].
-//!
-//! * Warm start (`HSVWRM01`): the number of legs, then per leg its guess: controls (`m`,
-//!   node spacing \[s\], node values), switch times, parameters.
-//! * Point (`HSVPNT01`): the [`Point`] (index, parameter values as text, numeric values, the
-//!   parent (`0`: none, `1` + index), wave, converged, iterations, propellant, max Q, lowest
-//!   alpha, duration, final altitude and mass, wall time, per-leg figures, error), then its
-//!   warm start for children (`0`: none, `1` + the warm-start bytes).
+//! As [`super::remote`]'s: an 8-byte magic with the version (`HSVPNT01`), little-endian
+//! `u64`s, `f64` bits, length-prefixed UTF-8 strings; bytes of another version are refused
+//! with [`RemoteError::Version`]. A point: the [`Point`] (index, parameter values as text,
+//! numeric values, the parent (`0`: none, `1` + index), wave, converged, iterations,
+//! propellant, max Q, lowest alpha, duration, final altitude and mass, wall time, per-leg
+//! figures, error), then the warm start of its children (`0`: none, `1` + the number of legs
+//! and per leg its guess: controls (`m`, node spacing \[s\], node values), switch times,
+//! parameters).
 
 use std::path::Path;
 
@@ -31,8 +29,6 @@ use hsv_tpbvp::{ControlHistory, Guess};
 use super::remote::{Reader, RemoteError, Writer};
 use super::sweep::{self, LegPoint, Point, SweepConfig};
 
-/// Magic of the warm-start bytes.
-pub const WARM_MAGIC: &[u8; 8] = b"HSVWRM01";
 /// Magic of a solved point's bytes.
 pub const POINT_MAGIC: &[u8; 8] = b"HSVPNT01";
 
@@ -98,21 +94,6 @@ fn get_guesses(r: &mut Reader) -> Result<Vec<Guess>, RemoteError> {
         });
     }
     Ok(out)
-}
-
-/// The warm start of a point's children: its control histories (one per leg of the chain).
-pub fn encode_warm(guesses: &[Guess]) -> Vec<u8> {
-    let mut w = Writer(WARM_MAGIC.to_vec());
-    put_guesses(&mut w, guesses);
-    w.0
-}
-
-/// The inverse of [`encode_warm`].
-pub fn decode_warm(bytes: &[u8]) -> Result<Vec<Guess>, RemoteError> {
-    let mut r = Reader::new(bytes, "sweep warm start", WARM_MAGIC)?;
-    let g = get_guesses(&mut r)?;
-    r.end()?;
-    Ok(g)
 }
 
 fn put_leg(w: &mut Writer, l: &LegPoint) {
@@ -298,8 +279,10 @@ pub fn decode_point(bytes: &[u8]) -> Result<(Point, Option<Vec<Guess>>), RemoteE
 }
 
 /// One task: point `i` of the sweep (the text of its file, named `file`, leg configs relative
-/// to `dir`) solved in wave `wave` from the warm start `warm` of point `from` (`None`: cold, as
-/// the start point and a `[sweep] cold` sweep are), returned as [`encode_point`]'s bytes.
+/// to `dir`) solved in wave `wave`, warm-started from `parent`, the [`encode_point`] bytes of
+/// point `from` (`None`, or a parent without solutions: cold, as the start point, a `[sweep]
+/// cold` sweep and the child of a failed point are in the local run), returned as
+/// [`encode_point`]'s bytes.
 pub fn solve_point_task(
     text: &str,
     file: &str,
@@ -307,7 +290,7 @@ pub fn solve_point_task(
     i: usize,
     wave: usize,
     from: Option<usize>,
-    warm: Option<&[u8]>,
+    parent: Option<&[u8]>,
 ) -> Result<Vec<u8>, RemoteError> {
     let cfg = SweepConfig::parse(text, file, dir).map_err(super::StudyError::from)?;
     if i >= cfg.points.len() {
@@ -317,8 +300,12 @@ pub fn solve_point_task(
             message: format!("point {i} of a sweep of {} points", cfg.points.len()),
         });
     }
-    let guesses = warm.map(decode_warm).transpose()?;
-    let (p, sol) = sweep::solve_point_at(&cfg, i, wave, from, guesses.as_deref());
+    let warm = match parent {
+        Some(b) => decode_point(b)?.1,
+        None => None,
+    };
+    let from = from.filter(|_| warm.is_some());
+    let (p, sol) = sweep::solve_point_at(&cfg, i, wave, from, warm.as_deref());
     Ok(encode_point(&p, sol.as_ref().map(|s| &s.guesses[..])))
 }
 
@@ -327,7 +314,7 @@ mod tests {
     use super::*;
 
     /// A point with every optional field set (and one without) survives the bytes bit for
-    /// bit, NaN and infinities included; a warm start likewise; bytes of another version are
+    /// bit, NaN and infinities included, with its warm start; bytes of another version are
     /// refused.
     #[test]
     fn points_and_warm_starts_round_trip() {
@@ -385,7 +372,8 @@ mod tests {
         assert_eq!(w.unwrap(), vec![g.clone()]);
         let (_, none) = decode_point(&encode_point(&p, None)).unwrap();
         assert!(none.is_none());
-        assert_eq!(decode_warm(&encode_warm(&[g.clone(), g])).unwrap().len(), 2);
+        let (_, two) = decode_point(&encode_point(&p, Some(&[g.clone(), g]))).unwrap();
+        assert_eq!(two.unwrap().len(), 2);
         let mut old = b.clone();
         old[..8].copy_from_slice(b"HSVPNT00");
         assert!(matches!(

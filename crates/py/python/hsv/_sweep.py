@@ -55,7 +55,6 @@ class SweepResult:
         rows = list(csv.reader(io.StringIO(csv_text)))
         header, body = rows[0], rows[1:]
         self.table = {h: _column([r[k] for r in body]) for k, h in enumerate(header)}
-        self.table["converged"] = np.array([r[header.index("converged")] for r in body], dtype=object)
 
     def to_pandas(self):
         """The table as a ``pandas.DataFrame`` (pandas must be installed)."""

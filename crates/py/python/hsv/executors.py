@@ -167,7 +167,7 @@ class Executor:
         """Solve the sweep wave by wave: the points of a wave are one :meth:`map_tasks` of
         :func:`solve_point`, each with its parent's result (the warm start; none for a cold
         sweep). Returns the points' results in table order."""
-        results: list[Optional[bytes]] = [None] * job.points
+        results: list[bytes] = [b""] * job.points
         for w, wave in enumerate(job.waves):
             calls = []
             for i in wave:
@@ -181,10 +181,7 @@ class Executor:
                         "expected the bytes of hsv.executors.solve_point"
                     )
                 results[i] = bytes(out)
-        missing = [i for i, r in enumerate(results) if r is None]
-        if missing:
-            raise RuntimeError(f"sweep points {missing} are in no wave")
-        return [r for r in results if r is not None]
+        return results
 
     def __repr__(self) -> str:
         fields = ", ".join(f"{k}={v!r}" for k, v in vars(self).items() if not k.startswith("_"))
